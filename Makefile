@@ -1,0 +1,36 @@
+# mpeg4fa — two commands on a fresh machine: `make demo` and `make test`.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+SOURCES := $(shell find mpeg4fa models facedefs -type f \( -name "*.py" -o -name "*.csv" -o -name "*.toml" -o -name "*.wrl" -o -name "*.gz" -o -name "*.json" \) 2>/dev/null) pyproject.toml setup.py
+DEMO_OUT ?= demo_out
+
+.PHONY: install test demo bench model conformance-regen fuzz clean
+
+install: $(STAMP)
+
+# Non-editable install (package data must come from the wheel); reinstalled when sources change.
+$(STAMP): $(SOURCES)
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet ".[test]"
+	touch $(STAMP)
+
+test: $(STAMP)
+	VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow $(PY) -m pytest tests
+
+demo: $(STAMP)
+	VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow $(VENV)/bin/mpeg4fa demo -o $(DEMO_OUT)
+
+bench: $(STAMP)
+	@for b in benchmarks/*.py; do echo "== $$b"; VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow $(PY) $$b || exit 1; done
+
+model: $(STAMP)
+	$(PY) -m mpeg4fa.authoring.default_model models
+
+conformance-regen: $(STAMP)
+	$(PY) conformance/regen.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info $(DEMO_OUT)
