@@ -110,6 +110,9 @@ class Animation:
     transforms: list[TransformTrack] = field(default_factory=list)
     warnings: list[Any] = field(default_factory=list)
     meta: dict[str, Any] = field(default_factory=dict)
+    #: (84, 3) float64 neutral feature points in the Face frame (D12 order), NaN rows where missing; None if
+    #: the model has no FDP points.  Renderers frame the camera from these.
+    feature_points: np.ndarray | None = None
 
     @property
     def n_frames(self) -> int:
