@@ -1,0 +1,78 @@
+"""Stream checks (STR*): what a FAP stream uses that the model cannot animate (D11), values outside their
+documented ranges (D10) and FAP groups only partly transmitted."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .. import spec
+from ..errors import ParseError
+from .findings import Collector
+
+
+def check_stream(model, stream, col: Collector) -> None:
+    from ..fap import FapStream, read_fap
+
+    if not isinstance(stream, FapStream):
+        try:
+            stream = read_fap(Path(stream))
+        except ParseError as exc:
+            col.findings.append(_finding(exc, str(stream)))
+            return
+    src = stream.source
+
+    def at(t: int):
+        from ..scene.nodes import SourcePos
+
+        line = int(stream.record_lines[t]) if stream.record_lines is not None and len(stream.record_lines) else 0
+        return SourcePos(src, line, 1) if line else SourcePos(src, 1, 1)
+
+    # STR003: value ranges (the reader's own diagnostics carry positions)
+    for d in stream.warnings:
+        if "range" in d.message:
+            from ..scene.nodes import SourcePos
+
+            col.add("STR003", d.message, SourcePos(d.source or src, d.line or 1, d.col or 1))
+    if model is not None:
+        for f in range(3, 69):
+            used = stream.mask[:, f - 1] & (stream.values[:, f - 1] != 0)
+            if used.any() and not model.has_table(f):
+                t = int(np.argmax(used))
+                col.add("STR002", f"FAP {f} ({spec.fap(f).name}) is used (first in frame "
+                        f"{stream.frame_numbers[t]}) but {model.name} has no table for it (D11)", at(t))
+        vis = stream.mask[:, 0]
+        for v in range(1, 15):
+            used = vis & (((stream.viseme[:, 0] == v) & (stream.viseme[:, 2] > 0))
+                          | ((stream.viseme[:, 1] == v) & (stream.viseme[:, 2] < 63)))
+            if used.any() and not model.has_table(1, v):
+                t = int(np.argmax(used))
+                col.add("STR002", f"viseme {v} ({spec.viseme(v).label}) is used (first in frame "
+                        f"{stream.frame_numbers[t]}) but {model.name} has no table for it (D11)", at(t))
+        ex = stream.mask[:, 1]
+        for e in range(1, 7):
+            used = ex & (((stream.expression[:, 0] == e) & (stream.expression[:, 1] > 0))
+                         | ((stream.expression[:, 2] == e) & (stream.expression[:, 3] > 0)))
+            if used.any() and not model.has_table(2, e):
+                t = int(np.argmax(used))
+                col.add("STR002", f"expression {e} ({spec.expression(e).name}) is used (first in frame "
+                        f"{stream.frame_numbers[t]}) but {model.name} has no table for it (D11)", at(t))
+    # STR004: groups partly transmitted
+    for g in spec.fap_groups():
+        if g.number == 1:
+            continue
+        cols = [f - 1 for f in g.fap_ids]
+        m = stream.mask[:, cols]
+        partial = m.any(axis=1) & ~m.all(axis=1)
+        if partial.any():
+            t = int(np.argmax(partial))
+            col.add("STR004", f"FAP group {g.number} ({g.name}) is partly transmitted in {int(partial.sum())} "
+                    f"frames (first: frame {stream.frame_numbers[t]})", at(t))
+
+
+def _finding(exc: ParseError, source: str):
+    from .codes import CODES
+    from .findings import Finding
+
+    return Finding("STR001", CODES["STR001"].severity, exc.msg, exc.source or source, exc.lineno, exc.colno)
