@@ -209,8 +209,9 @@ def _check_eyelids(model, probe, col, where) -> None:
                     f"(radius {radius:.4g} about {np.round(centre, 3).tolist()})", where(fap_id))
 
 
-#: feature points that lie inside the head by definition (7.1: top of the spine) are not surface-checked
-INTERIOR_POINTS = ("7.1",)
+#: feature points off the skin by definition (7.1 top of the spine, 11.5 hair thickness above the skull) are
+#: not surface-checked
+INTERIOR_POINTS = ("7.1", "11.5")
 #: FDP005 tolerance as a fraction of ES0
 SURFACE_TOLERANCE = 0.05
 
