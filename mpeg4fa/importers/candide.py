@@ -22,6 +22,7 @@ import numpy as np
 
 from .. import spec
 from ..errors import ValidationError
+from ._points import Estimate, resolve_points
 from ._scene import MeshPart, MeshTable, face_scene
 from .wfm import Unit, Wfm, read_wfm
 
@@ -41,7 +42,7 @@ FP_VERTEX: dict[str, int] = {
 }
 
 #: how the points without a CANDIDE vertex are estimated: (kind, vertices or labels, offset in head heights)
-FP_ESTIMATE: dict[str, tuple[str, tuple, tuple[float, float, float]]] = {
+FP_ESTIMATE: dict[str, Estimate] = {
     "3.5": ("mean_vertices", (67, 68, 71, 72), (0, 0, 0)),       # centre of the left iris box
     "3.6": ("mean_vertices", (69, 70, 73, 74), (0, 0, 0)),
     "6.1": ("mean_points", ("2.2", "2.3"), (0, 0, 0)),           # no tongue: at the closed mouth
@@ -95,40 +96,9 @@ class ImportReport:
     factors: dict[tuple[str, int], float] = field(default_factory=dict)
 
 
-def _project(points: np.ndarray, V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    import igl
-
-    _, _, C = igl.point_mesh_squared_distance(np.ascontiguousarray(points, float), np.ascontiguousarray(V, float),
-                                              np.ascontiguousarray(F, np.int64))
-    return np.asarray(C)
-
-
 def feature_points(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """(84, 3) MPEG-4 feature points on CANDIDE vertices ``V`` (FP_VERTEX / FP_ESTIMATE)."""
-    height = float(np.ptp(V[:, 1]))
-    pts = np.full((84, 3), np.nan)
-    for label, v in FP_VERTEX.items():
-        pts[spec.fdp_index(label)] = V[v]
-    pending = dict(FP_ESTIMATE)
-    while pending:
-        progressed = False
-        for label, (kind, refs, off) in list(pending.items()):
-            if kind == "mean_vertices":
-                base = V[list(refs)].mean(axis=0)
-            else:
-                ref = np.array([pts[spec.fdp_index(r)] for r in refs])
-                if np.isnan(ref).any():
-                    continue
-                base = ref.mean(axis=0)
-            p = base + height * np.asarray(off, float)
-            if label not in OFF_SURFACE:
-                p = _project(p[None], V, F)[0]
-            pts[spec.fdp_index(label)] = p
-            del pending[label]
-            progressed = True
-        if not progressed:  # pragma: no cover - table error
-            raise ValidationError(f"feature point estimates refer to each other in a cycle: {sorted(pending)}")
-    return pts
+    return resolve_points(V, F, FP_VERTEX, FP_ESTIMATE, OFF_SURFACE)
 
 
 def _direction(fap_id: int) -> np.ndarray:

@@ -1,0 +1,113 @@
+"""``mpeg4fa demo``: the whole pipeline on the embedded default face model, with input the project makes.
+
+text --espeak-ng--> audio + phoneme events --coarticulation--> FAP stream (+ blinks, a nod)
+     --decode (default model)--> NPZ, GLB, USD --render--> PNG frame, MP4 with sound, FAP contact sheet.
+Without libespeak-ng the phoneme timings built in below are used and the video has no sound.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ._common import echo_json
+
+TEXT = "Hello! Welcome to mpeg4fa, the open MPEG-4 face :-)"
+#: fallback phoneme timings (plain "phoneme start end" seconds, SAMPA-like labels) for "Hello, welcome."
+FALLBACK_TIMINGS = """\
+_ 0.00 0.10
+h 0.10 0.16
+@ 0.16 0.22
+l 0.22 0.29
+oU 0.29 0.45
+_ 0.45 0.60
+w 0.60 0.68
+E 0.68 0.78
+l 0.78 0.84
+k 0.84 0.92
+V 0.92 0.99
+m 0.99 1.10
+_ 1.10 1.40
+"""
+
+
+def add_life(stream, fps: float) -> None:
+    """Add two blinks (FAPs 19-22) and a small nod (FAP 48) to a lipsync stream, in place."""
+    t = stream.times
+    blink = np.zeros_like(t)
+    for centre in (0.35 * t[-1], 0.8 * t[-1]):
+        blink = np.maximum(blink, np.clip(1 - np.abs(t - centre) / 0.08, 0, 1))
+    for fap, amp in ((19, 1024), (20, 1024), (21, 200), (22, 200)):
+        stream.set_fap(fap, (blink * amp).astype(np.float32))
+    stream.set_fap(48, (6000 * np.sin(2 * np.pi * t / max(t[-1], 1e-6)) ** 2).astype(np.float32))
+
+
+@click.command()
+@click.option("-o", "--output", "out_dir", default="demo_out", show_default=True, type=click.Path(file_okay=False))
+@click.option("--text", default=TEXT, show_default=True, help="What the face says.")
+@click.option("--size", default=512, show_default=True, type=int, help="Video size in pixels.")
+@click.option("--no-video", is_flag=True, help="Skip the MP4 and the contact sheet.")
+@click.option("--json", "as_json", is_flag=True)
+def demo(out_dir: str, text: str, size: int, no_video: bool, as_json: bool) -> None:
+    """Run the whole pipeline on the default face model and print where the outputs are."""
+    import mpeg4fa
+    from ..errors import MissingDependencyError
+    from ..export import write as export
+    from ..fap import write_fap
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: dict[str, str] = {}
+    notes: list[str] = []
+    t0 = time.perf_counter()
+    fps = 25.0
+    audio = None
+    try:
+        from ..speech import say
+
+        utt = say(text, fps=fps)
+        stream = utt.stream
+        from ..speech.espeak import write_wav
+
+        audio = out / "demo.wav"
+        write_wav(audio, utt.speech.samples, utt.speech.sample_rate)
+        written["audio"] = str(audio)
+        notes.append(f"speech: espeak-ng, {utt.speech.duration:.2f} s")
+    except MissingDependencyError as exc:
+        from ..speech import lipsync, parse_timings
+
+        stream = lipsync(parse_timings(FALLBACK_TIMINGS, "<demo timings>"), fps=fps)
+        notes.append(f"speech: built-in phoneme timings, no sound ({exc.message})")
+    add_life(stream, fps)
+    write_fap(stream, out / "demo.fap")
+    written["fap"] = str(out / "demo.fap")
+    model = mpeg4fa.load_model(None)
+    anim = mpeg4fa.decode(model, stream)
+    for key, name in (("npz", "demo.npz"), ("glb", "demo.glb"), ("usd", "demo.usdc")):
+        opts = {"audio": str(audio)} if audio is not None and key != "npz" else {}
+        export(anim, out / name, **opts)
+        written[key] = str(out / name)
+    from ..render import contact_sheet, render_png, render_video
+
+    mouth = int(np.argmax(stream.values[:, 2])) if stream.mask[:, 2].any() else 0
+    render_png(anim, out / "frame.png", mouth, size=size, view="three-quarter")
+    written["png"] = str(out / "frame.png")
+    if not no_video:
+        render_video(anim, out / "demo.mp4", audio=audio, size=size)
+        written["mp4"] = str(out / "demo.mp4")
+        contact_sheet(model, out / "sheet.png")
+        written["sheet"] = str(out / "sheet.png")
+    elapsed = time.perf_counter() - t0
+    if as_json:
+        echo_json({"outputs": written, "notes": notes, "frames": anim.n_frames, "seconds": elapsed})
+        return
+    click.echo(f"mpeg4fa demo: \"{text}\" on the default face model ({anim.n_frames} frames at {fps:g} fps)")
+    for n in notes:
+        click.echo(f"  {n}")
+    width = max(len(k) for k in written)
+    for key, path in written.items():
+        click.echo(f"  {key.ljust(width)}  {path}")
+    click.echo(f"done in {elapsed:.1f} s")
