@@ -22,28 +22,37 @@ def project(points: np.ndarray, V: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 
 def resolve_points(V: np.ndarray, F: np.ndarray, direct: dict[str, int], estimates: dict[str, Estimate],
-                   off_surface: tuple[str, ...] = ()) -> np.ndarray:
-    """(84, 3) feature points: ``direct`` labels at their vertices, the others estimated (in dependency order)
-    and projected onto the surface unless listed in ``off_surface``.  Every label must be covered."""
-    height = float(np.ptp(V[:, 1]))
+                   off_surface: tuple[str, ...] = (), positions: dict[str, np.ndarray] | None = None) -> np.ndarray:
+    """(84, 3) feature points: ``direct`` labels at their vertices, ``positions`` as given, the others by their
+    ``estimates`` rule in dependency order — ``("mean_points", labels, offset)`` / ``("mean_vertices", vertices,
+    offset)`` (offset in mesh heights), ``("mirror", (label,), _)`` (mirrored about the midline of the
+    unpaired points), ``("group", (group,), _)`` (mean of the group's known points) — each projected onto the
+    surface unless listed in ``off_surface``.  Every label must be covered."""
     pts = np.full((spec.N_FEATURE_POINTS, 3), np.nan)
     for label, v in direct.items():
         pts[spec.fdp_index(label)] = V[v]
+    for label, q in (positions or {}).items():
+        pts[spec.fdp_index(label)] = q
+    given = ~np.isnan(pts).any(axis=1)
+    mids = [q.fdp_index for q in spec.feature_points() if not q.mirror and given[q.fdp_index]]
+    x0 = float(np.median(pts[mids, 0])) if mids else float(V[:, 0].mean())
+    height = float(np.ptp(V[:, 1]))
     pending = dict(estimates)
     while pending:
         progressed = False
         for label, (kind, refs, off) in list(pending.items()):
-            if kind == "mean_vertices":
-                base = V[list(refs)].mean(axis=0)
+            if kind == "mirror":
+                m = pts[spec.fdp_index(refs[0])]
+                p = np.array([2 * x0 - m[0], m[1], m[2]])
+            elif kind == "group":
+                g = [r.fdp_index for r in spec.feature_points() if r.group == refs[0] and given[r.fdp_index]]
+                p = pts[g].mean(axis=0) if g else V.mean(axis=0)
             else:
-                ref = np.array([pts[spec.fdp_index(r)] for r in refs])
+                ref = V[list(refs)] if kind == "mean_vertices" else np.array([pts[spec.fdp_index(r)] for r in refs])
                 if np.isnan(ref).any():
                     continue
-                base = ref.mean(axis=0)
-            p = base + height * np.asarray(off, float)
-            if label not in off_surface:
-                p = project(p[None], V, F)[0]
-            pts[spec.fdp_index(label)] = p
+                p = ref.mean(axis=0) + height * np.asarray(off, float)
+            pts[spec.fdp_index(label)] = p if label in off_surface else project(p[None], V, F)[0]
             del pending[label]
             progressed = True
         if not progressed:

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import spec
 from ..errors import ParseError, ValidationError
-from ._points import Estimate, project
+from ._points import Estimate, resolve_points
 
 #: MPEG-4 feature point -> MediaPipe face-mesh landmark index (the points the mesh supplies)
 MEDIAPIPE_VERTEX: dict[str, int] = {
@@ -113,42 +113,8 @@ def landmark_points(V: np.ndarray, F: np.ndarray, landmarks: str | Path = "media
             rules[q.label] = ("mirror", (q.mirror,), (0, 0, 0))
         else:
             rules[q.label] = ("group", (q.group,), (0, 0, 0))
-    pts = _resolve(V, F, direct, positions, rules)
+    pts = resolve_points(V, F, direct, rules, OFF_SURFACE, positions)
     return pts, sorted(rules, key=spec.fdp_index)
-
-
-def _resolve(V, F, direct, positions, rules) -> np.ndarray:
-    """Mapped points first, then the rules in dependency order ("mean_points" waits for its references)."""
-    pts = np.full((spec.N_FEATURE_POINTS, 3), np.nan)
-    for label, v in direct.items():
-        pts[spec.fdp_index(label)] = V[v]
-    for label, p in positions.items():
-        pts[spec.fdp_index(label)] = p
-    given = ~np.isnan(pts).any(axis=1)
-    mids = [q.fdp_index for q in spec.feature_points() if not q.mirror and given[q.fdp_index]]
-    x0 = float(np.median(pts[mids, 0])) if mids else float(V[:, 0].mean())
-    height = float(np.ptp(V[:, 1]))
-    pending = dict(rules)
-    while pending:
-        progressed = False
-        for label, (kind, refs, off) in list(pending.items()):
-            if kind == "mirror":
-                m = pts[spec.fdp_index(refs[0])]
-                p = np.array([2 * x0 - m[0], m[1], m[2]])
-            elif kind == "group":
-                g = [r.fdp_index for r in spec.feature_points() if r.group == refs[0] and given[r.fdp_index]]
-                p = pts[g].mean(axis=0) if g else V.mean(axis=0)
-            else:
-                ref = np.array([pts[spec.fdp_index(r)] for r in refs])
-                if np.isnan(ref).any():
-                    continue
-                p = ref.mean(axis=0) + height * np.asarray(off, float)
-            pts[spec.fdp_index(label)] = p if label in OFF_SURFACE else project(p[None], V, F)[0]
-            del pending[label]
-            progressed = True
-        if not progressed:
-            raise ValidationError(f"feature point estimates depend on missing points: {sorted(pending)}")
-    return pts
 
 
 def load_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
