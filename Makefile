@@ -24,10 +24,18 @@ demo: $(STAMP)
 	VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow $(VENV)/bin/mpeg4fa demo -o $(DEMO_OUT)
 
 bench: $(STAMP)
-	@for b in benchmarks/*.py; do echo "== $$b"; VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow $(PY) $$b || exit 1; done
+	@for b in benchmarks/*.py; do \
+	  case $$b in *fuzz_*) args="--seconds 60";; *) args="";; esac; \
+	  echo "== $$b $$args"; VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow $(PY) $$b $$args || exit 1; done
 
 model: $(STAMP)
 	$(PY) -m mpeg4fa.authoring.default_model models
+
+# long fuzz runs (goal: 0 crashes); FUZZ_SECONDS per parser
+FUZZ_SECONDS ?= 300
+fuzz: $(STAMP)
+	$(PY) benchmarks/fuzz_scene.py --seconds $(FUZZ_SECONDS)
+	$(PY) benchmarks/fuzz_fap.py --seconds $(FUZZ_SECONDS)
 
 conformance-regen: $(STAMP)
 	$(PY) conformance/regen.py

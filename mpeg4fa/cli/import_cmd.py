@@ -80,3 +80,18 @@ def xface(fdp: str, output: str, mesh: str | None, check: bool, as_json: bool) -
         extra["residual"] = res
         notes.append(f"--check: largest residual over {len(faps)} FAPs at 512 units: {res:.3g} model units")
     _finish(imp.scene, output, notes, as_json, extra)
+
+
+@import_.command("obj")
+@click.argument("mesh", type=click.Path(exists=True, dir_okay=False))
+@click.option("--landmarks", default="mediapipe", show_default=True,
+              help="Built-in map name (mediapipe) or a JSON/TOML feature-point map file.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True)
+def obj(mesh: str, landmarks: str, output: str, as_json: bool) -> None:
+    """Any mesh (OBJ/PLY/glTF) plus a feature-point map, made animatable by the authoring pipeline."""
+    from ..importers.landmarks import import_mesh
+
+    scene, estimated = import_mesh(mesh, landmarks)
+    _finish(scene, output, [f"estimated feature points: {' '.join(estimated)}"], as_json,
+            {"estimated": estimated})

@@ -26,8 +26,9 @@ MFString           ``list[str]``
 MFNode             ``list[Node]``
 =================  ===============================================================
 
-Positions: ``node.pos`` is where the node's type name (or DEF keyword) starts; ``node.field_pos[name]`` is
-where the field's value starts (1-based line and column); both are ``None`` for nodes built in code.
+Positions: ``node.pos`` is where the node's type name starts (after any ``DEF name``);
+``node.field_pos[name]`` is where the field's value starts (1-based line and column); both are ``None`` for
+nodes built in code.
 """
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ _MISSING = object()
 class Node:
     """One scene node.  See the module docstring for value types."""
 
-    __slots__ = ("type", "fields", "def_name", "pos", "field_pos", "proto")
+    __slots__ = ("type", "fields", "def_name", "pos", "field_pos", "proto", "src")
 
     def __init__(self, type: str, fields: dict[str, Any] | None = None, def_name: str | None = None,
                  pos: SourcePos | None = None, field_pos: dict[str, SourcePos] | None = None,
@@ -83,6 +84,8 @@ class Node:
         self.field_pos: dict[str, SourcePos] = dict(field_pos or {})
         #: for PROTO instances: the declaration (set by the parser); None for built-in nodes
         self.proto = proto
+        #: the source text the node was read from (``mpeg4fa.scene.lexer.SourceText``; None for built nodes)
+        self.src: Any = None
 
     def get(self, name: str, default: Any = _MISSING) -> Any:
         """The field's value, or the node-spec default when the file does not set it."""
@@ -116,6 +119,26 @@ class Node:
             return self.field_pos[field_name]
         return self.pos
 
+    def item_where(self, field_name: str, index: int) -> SourcePos | None:
+        """Position of item ``index`` (0-based) of an MF field as read from the file: its first number (an
+        SFVec3f item's x), string or node.  Falls back to :meth:`where` when the item cannot be located (node
+        built in code, value given by IS, index out of range)."""
+        value = self.fields.get(field_name)
+        if isinstance(value, list) and 0 <= index < len(value) and isinstance(value[index], Node):
+            return value[index].pos or self.where(field_name)
+        pos = self.field_pos.get(field_name)
+        if pos is not None and self.src is not None and index >= 0:
+            from .nodespec import ARITY, field_type  # local: avoids an import cycle
+
+            try:
+                ftype = field_type(self.type, field_name, self.proto)
+            except KeyError:
+                ftype = ""
+            found = self.src.item_pos(pos, ARITY.get(ftype, 1), index)
+            if found is not None:
+                return found
+        return self.where(field_name)
+
     def __repr__(self) -> str:
         name = f"DEF {self.def_name} " if self.def_name else ""
         return f"<{name}{self.type} {sorted(self.fields)}>"
@@ -137,6 +160,8 @@ class Scene:
     """A parsed scene: roots in document order, DEF table, ROUTEs, PROTO declarations.
 
     ``format`` is ``"vrml"`` or ``"bt"``.  ``defs`` maps each DEF name to the node last DEF'd with it.
+    ``protos`` maps PROTO/EXTERNPROTO names to ``mpeg4fa.scene.ProtoDecl``; ``diagnostics`` holds the
+    reader's warnings (e.g. skipped BT command blocks).
     """
 
     roots: list[Node]
@@ -145,6 +170,8 @@ class Scene:
     defs: dict[str, Node] = field(default_factory=dict)
     routes: list[Route] = field(default_factory=list)
     protos: dict[str, Any] = field(default_factory=dict)
+    #: positioned warnings/notes collected while reading (``mpeg4fa.errors.Diagnostic``)
+    diagnostics: list[Any] = field(default_factory=list)
 
     def walk(self) -> Iterator[Node]:
         """Every node reachable from the roots, depth-first in document order; a shared (USE'd) node is

@@ -1,0 +1,12 @@
+"""All conformance cases, in a stable order (D1 … D17, FAP groups, dialects, long streams, negative cases)."""
+
+from __future__ import annotations
+
+from .build import Case, ErrCase
+
+
+def all_cases() -> list[Case | ErrCase]:
+    """Every case; names are unique and become the folder names under ``conformance/cases``."""
+    from . import cases_core, cases_err, cases_fap, cases_more
+
+    return [*cases_core.CASES, *cases_more.CASES, *cases_fap.CASES, *cases_err.CASES]

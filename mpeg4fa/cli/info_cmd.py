@@ -1,0 +1,51 @@
+"""``mpeg4fa info FILE``: summarise a scene (.wrl, .wrl.gz, .bt) or a FAP stream (.fap).
+
+Bad input: the positioned error on stderr and exit status 2 (via ``mpeg4fa.cli.main``).
+"""
+
+from __future__ import annotations
+
+import click
+
+from ._common import echo_json, json_option
+
+
+def _fap_info(path: str, as_json: bool) -> None:
+    from ..errors import UnsupportedError
+
+    try:
+        from .. import fap as fap_mod
+
+        describe = fap_mod.describe
+        describe_text = fap_mod.describe_text
+        read = fap_mod.read_fap
+    except (ImportError, AttributeError):
+        raise UnsupportedError(".fap files are not supported by this build (mpeg4fa.fap.describe missing)") \
+            from None
+    d = describe(read(path))
+    if as_json:
+        echo_json(d)
+    else:
+        click.echo(describe_text(d))
+
+
+@click.command("info")
+@click.argument("path", type=click.Path(dir_okay=False))
+@click.option("--format", "fmt", type=click.Choice(["auto", "vrml", "bt"]), default="auto", show_default=True,
+              help="Scene format (D9: auto detects the '#VRML V2.0 utf8' header, else BT).")
+@click.option("--strict-bifs", is_flag=True, help="Refuse FAP/FDP field-name aliases (D17).")
+@json_option
+def info(path: str, fmt: str, strict_bifs: bool, as_json: bool) -> None:
+    """Summarise PATH: meshes (vertices, faces), DEF names, Transforms, FDP feature points, FaceDefTables per
+    FAP and warnings; a .fap file gets the FAP stream summary."""
+    if path.lower().endswith(".fap"):
+        _fap_info(path, as_json)
+        return
+    from ..scene import load
+    from ..scene.summary import summary, summary_text
+
+    d = summary(load(path, format=fmt, strict_bifs=strict_bifs))
+    if as_json:
+        echo_json(d)
+    else:
+        click.echo(summary_text(d))
