@@ -65,10 +65,14 @@ def demo(out_dir: str, text: str, size: int, no_video: bool, as_json: bool) -> N
     t0 = time.perf_counter()
     fps = 25.0
     audio = None
+    model = mpeg4fa.load_model(None)
+    from ..quality import closure_calibration
+
+    calibration = closure_calibration(model)  # closures hold on this model even under expressions
     try:
         from ..speech import say
 
-        utt = say(text, fps=fps)
+        utt = say(text, fps=fps, calibration=calibration)
         stream = utt.stream
         from ..speech.espeak import write_wav
 
@@ -79,12 +83,11 @@ def demo(out_dir: str, text: str, size: int, no_video: bool, as_json: bool) -> N
     except MissingDependencyError as exc:
         from ..speech import lipsync, parse_timings
 
-        stream = lipsync(parse_timings(FALLBACK_TIMINGS, "<demo timings>"), fps=fps)
+        stream = lipsync(parse_timings(FALLBACK_TIMINGS, "<demo timings>"), fps=fps, calibration=calibration)
         notes.append(f"speech: built-in phoneme timings, no sound ({exc.message})")
     add_life(stream, fps)
     write_fap(stream, out / "demo.fap")
     written["fap"] = str(out / "demo.fap")
-    model = mpeg4fa.load_model(None)
     anim = mpeg4fa.decode(model, stream)
     for key, name in (("npz", "demo.npz"), ("glb", "demo.glb"), ("usd", "demo.usdc")):
         opts = {"audio": str(audio)} if audio is not None and key != "npz" else {}

@@ -1,0 +1,197 @@
+"""``mpeg4fa lipsync``, ``mpeg4fa say`` and ``mpeg4fa quality``: thin wrappers over mpeg4fa.speech and
+mpeg4fa.quality."""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import click
+
+from ._common import echo_json, json_option
+
+_FORMATS = ["auto", "plain", "pho", "textgrid", "espeak", "polly", "azure"]
+_ALPHABETS = ["auto", "ipa", "espeak", "sampa", "arpabet"]
+_fps_option = click.option("--fps", type=click.FloatRange(min=0, min_open=True), default=25.0, show_default=True,
+                           help="Output frame rate.")
+_lang_option = click.option("--lang", default="en", show_default=True,
+                            help="Phoneme set (facedefs/phonemes_<lang>.toml; en, es).")
+
+
+def _timing_options(f):
+    f = click.option("--tier", default=None, help="TextGrid phone tier name (default: phones/phone/...).")(f)
+    f = click.option("--alphabet", type=click.Choice(_ALPHABETS), default=None,
+                     help="Alphabet of the labels (default: the format's own; plain/TextGrid: detected).")(f)
+    f = click.option("--format", "fmt", type=click.Choice(_FORMATS), default="auto", show_default=True,
+                     help="Timing file format (auto: by suffix and content).")(f)
+    return f
+
+
+def _read(path, fmt, alphabet, tier):
+    from ..speech import read_timings
+
+    return read_timings(path, format=fmt, alphabet=None if alphabet in (None, "auto") else alphabet, tier=tier)
+
+
+def _calibrated(model_path):
+    """(model, {"calibration": ...}) for closing the lips on that model's mesh."""
+    from ..model import load_model
+    from ..quality import closure_calibration
+
+    model = load_model(model_path or None)
+    return model, {"calibration": closure_calibration(model)}
+
+
+def _summary(stream, timings) -> dict:
+    return {"frames": stream.n_frames, "fps": stream.fps, "duration_s": stream.duration,
+            "phonemes": len(timings), "faps": [i + 1 for i in range(68) if stream.mask[:, i].any()]}
+
+
+@click.command("lipsync")
+@click.argument("timings", type=click.Path(exists=True, dir_okay=False))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output .fap file.")
+@_fps_option
+@_lang_option
+@_timing_options
+@click.option("-m", "--model", "model_path", default=None, type=click.Path(dir_okay=False),
+              help="Calibrate the lip closure on this face model (jaw compensation, neutral lip gap).")
+@click.option("--visemes", is_flag=True, help="Also write FAP 1 viseme pairs (for viseme-table models).")
+@json_option
+def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, as_json):
+    """Phoneme timings (plain, .pho, TextGrid, espeak/Polly/Azure JSON) -> low-level FAP stream (.fap)."""
+    from ..fap import write_fap
+    from ..speech import lipsync as run
+
+    t = _read(timings, fmt, alphabet, tier)
+    cal = _calibrated(model_path)[1] if model_path else {}
+    stream = run(t, fps=fps, lang=lang, visemes=visemes, **cal)
+    write_fap(stream, output)
+    info = _summary(stream, t) | {"output": output}
+    if as_json:
+        echo_json(info)
+    else:
+        click.echo(f"{output}: {info['frames']} frames at {fps:g} fps ({info['duration_s']:.2f} s, "
+                   f"{info['phonemes']} phonemes, FAPs {','.join(map(str, info['faps']))})")
+
+
+@click.command("say")
+@click.argument("text")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="Output .mp4 (rendered with audio), .fap or .wav (both files are written: stream + audio).")
+@click.option("--voice", default="en", show_default=True,
+              help="Phoneme-set language (en, es) or an espeak-ng voice name (en-gb, es-419...).")
+@_fps_option
+@click.option("--rate", type=click.IntRange(80, 450), default=175, show_default=True, help="Words per minute.")
+@click.option("-m", "--model", "model_path", type=click.Path(dir_okay=False), default=None,
+              help="Face model for .mp4 (default: the embedded default model); the lip closure is "
+              "calibrated on it (jaw compensation, neutral lip gap).")
+@click.option("--size", type=int, default=512, show_default=True, help="Video size in pixels (.mp4).")
+@json_option
+def say(text, output, voice, fps, rate, model_path, size, as_json):
+    """Text -> espeak-ng speech + phoneme events -> coarticulation -> FAP stream -> talking face.
+
+    Emoticons :-) :-( ;-) :-D :-O become FAP 2 expression bookmarks at their word."""
+    from ..fap import write_fap
+    from ..speech.espeak import write_wav
+    from ..speech.say import say as run
+
+    out = Path(output)
+    ext = out.suffix.lower()
+    if ext not in (".mp4", ".fap", ".wav"):
+        raise click.BadParameter(f"output must end in .mp4, .fap or .wav, not {ext or 'nothing'!r}",
+                                 param_hint="-o/--output")
+    model, cal = None, {}
+    if ext == ".mp4" or model_path:
+        model, cal = _calibrated(model_path)
+    u = run(text, voice=voice, fps=fps, rate=rate, **cal)
+    written = []
+    if ext in (".fap", ".wav"):
+        fap_p, wav_p = out.with_suffix(".fap"), out.with_suffix(".wav")
+        write_wav(wav_p, u.speech.samples, u.speech.sample_rate)
+        write_fap(u.stream, fap_p)
+        written = [str(fap_p), str(wav_p)]
+    else:
+        from ..animate import decode
+        from ..render import render_video
+
+        anim = decode(model, u.stream, exact=False)
+        fd, tmp = tempfile.mkstemp(suffix=".wav", prefix=".say-", dir=str(out.parent) if str(out.parent) else ".")
+        os.close(fd)
+        try:
+            write_wav(tmp, u.speech.samples, u.speech.sample_rate)
+            render_video(anim, out, audio=tmp, size=size)
+        finally:
+            Path(tmp).unlink(missing_ok=True)
+        written = [str(out)]
+    info = _summary(u.stream, u.speech.timings) | {"outputs": written, "voice": voice,
+                                                   "audio_s": u.speech.duration,
+                                                   "expressions": int((u.stream.expression[:, 1] > 0).any())}
+    if as_json:
+        echo_json(info)
+    else:
+        click.echo(f"{', '.join(written)}: {info['frames']} frames at {fps:g} fps, {u.speech.duration:.2f} s of "
+                   f"speech, {info['phonemes']} phonemes")
+
+
+def _fmt_share(d: dict) -> str:
+    if not d["count"]:
+        return "n/a (none)"
+    return f"{d['ok']}/{d['count']} ({100 * d['share']:.0f} %)"
+
+
+@click.command("quality")
+@click.argument("stream", type=click.Path(exists=True, dir_okay=False))
+@click.option("--timings", "timings_path", required=True, type=click.Path(exists=True, dir_okay=False),
+              help="The phoneme timings the stream was made from.")
+@_lang_option
+@_timing_options
+@click.option("--closure-bound", type=float, default=None,
+              help="Inner-lip gap (MNS units) counted as closed (default: the phoneme set's, 20).")
+@click.option("--mesh", "mesh_model", is_flag=False, flag_value="", default=None,
+              help="Also measure closure on a decoded model (path; empty = the default model).")
+@click.option("--strict", is_flag=True, help="Exit 1 when any bilabial or rounded vowel fails or a FAP is "
+              "outside its range.")
+@json_option
+def quality(stream, timings_path, lang, fmt, alphabet, tier, closure_bound, mesh_model, strict, as_json):
+    """Lip-sync measures of a FAP stream: bilabial closure, rounded-vowel protrusion, labiodental tuck,
+    turning points and jerk of the mouth opening."""
+    from ..fap import read_fap
+    from ..quality import lipsync_quality, mesh_quality
+
+    s = read_fap(stream)
+    t = _read(timings_path, fmt, alphabet, tier)
+    q = lipsync_quality(s, t, lang=lang, closure_bound=closure_bound)
+    if mesh_model is not None:
+        from ..model import load_model
+
+        q["mesh"] = mesh_quality(load_model(mesh_model or None), s, t, lang=lang, closure_bound=closure_bound)
+    if as_json:
+        echo_json(_jsonable(q))
+    else:
+        click.echo(f"{stream}: {q['frames']} frames at {q['fps']:g} fps ({q['duration_s']:.2f} s)")
+        click.echo(f"  bilabial closure   {_fmt_share(q['bilabial'])}   (gap <= {q['bounds']['closure_bound_mns']:g} MNS)")
+        click.echo(f"  rounded protrusion {_fmt_share(q['rounded'])}   (FAP 17 >= {q['bounds']['protrusion_bound_mns']:g} MNS)")
+        click.echo(f"  labiodental tuck   {_fmt_share(q['labiodental'])}")
+        click.echo(f"  turning points     {q['turning_points']} ({q['turning_points_per_s']:.1f}/s)")
+        click.echo(f"  jerk               rms {q['jerk_rms']:.3g}, max {q['jerk_max']:.3g} MNS/s^3")
+        if "mesh" in q:
+            click.echo(f"  mesh closure       {_fmt_share(q['mesh'])}   (gap <= {q['mesh']['bound_model_units']:.4g} model units)")
+        for key in ("bilabial", "rounded", "labiodental"):
+            for f in q[key]["failures"]:
+                click.echo(f"  {key} miss: {f['label']!r} {f['start']:.3f}-{f['end']:.3f} s (value {f['value']:.1f})")
+        for r in q["range_violations"]:
+            click.echo(f"  FAP {r['fap']} outside {r['range']} in {r['count']} frames")
+    if strict and (q["bilabial"]["failures"] or q["rounded"]["failures"] or q["range_violations"]):
+        raise click.exceptions.Exit(1)
+
+
+def _jsonable(o):
+    if isinstance(o, dict):
+        return {k: _jsonable(v) for k, v in o.items()}
+    if isinstance(o, list):
+        return [_jsonable(v) for v in o]
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o

@@ -1,0 +1,158 @@
+"""Lip closure measured on decoded meshes: the inner-lip gap between the vertices at FP 2.2 and FP 2.3 (y
+distance) must drop below 20 MNS counts (2 % of MNS0, in model units) inside every /p b m/.
+
+Two models: one built here whose tables move the lips exactly as the FAP definitions say (FAP 4 lowers
+FP 2.2 by P4 × MNS, FAP 5 raises 2.3 by P5 × MNS, and FAP 3 lowers 2.3 by g × P3 × MNS: g = 0 is the MPEG-4
+open_jaw, g = 1 a lower lip riding on the jaw; D3 with D = ±1 per unit), and the embedded default model
+once the build ships it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mpeg4fa.errors import ValidationError
+from mpeg4fa.model import FaceModel
+from mpeg4fa.model.build import (D1_POINTS, face_def_mesh, face_def_tables, face_scene, feature_points_array,
+                                 indexed_face_set, shape)
+from mpeg4fa.quality import calibrate_jaw_gain, closure_calibration, lip_vertices, mesh_quality
+from mpeg4fa.speech import Timings, lipsync, read_timings
+
+MNS = 30 / 1024          # D1 worked example: MNS0 = 30
+BOUND = 20 * MNS
+
+
+def lips_model(jaw_factor: float = 0.0, slit: float = 0.0, joy_drop: float = 0.0) -> FaceModel:
+    """Four lip vertices: 0 upper inner mid (at FP 2.2), 1 lower inner mid (same place: lips touch), 2/3
+    corners.  Tables in FAPU units (D3): displacement per FAP unit, times MNS."""
+    p22 = np.array(D1_POINTS["2.2"], float)
+    pts = np.array([p22, p22 - (0, slit, 0), p22 + (25, -1, -3), p22 + (-25, -1, -3)])
+    ifs = indexed_face_set(pts, [0, 2, 1, -1, 0, 1, 3, -1], def_name="Lips")
+    tables = [
+        face_def_tables(3, meshes=[face_def_mesh(ifs, [0, 5000], [1, 2], [(0, -jaw_factor, 0), (0, -0.5, 0)])]),
+        face_def_tables(4, meshes=[face_def_mesh(ifs, [-2000, 0, 2000], [0], [(0, -1, 0), (0, -1, 0)])]),
+        face_def_tables(5, meshes=[face_def_mesh(ifs, [-4000, 0, 4000], [1], [(0, 1, 0), (0, 1, 0)])]),
+        face_def_tables(17, meshes=[face_def_mesh(ifs, [-2000, 0, 2000], [0], [(0, 0, 1), (0, 0, 1)])]),
+    ]
+    if joy_drop:   # expression 1 (joy) lowers the lower lip by joy_drop model units at intensity 63 (D5)
+        tables.append(face_def_tables(2, select=1, meshes=[face_def_mesh(ifs, [0, 63], [1], [(0, -joy_drop / 63, 0)])]))
+    fp = feature_points_array(D1_POINTS | {"2.3": tuple(p22)})
+    return FaceModel.from_scene(face_scene(fp, tables, [shape(ifs)]))
+
+
+def generated() -> Timings:
+    labels = "_ m A: p u: b i: m @ p l V m z _".split()
+    durs = [0.2, 0.07, 0.2, 0.02, 0.15, 0.05, 0.12, 0.09, 0.06, 0.03, 0.07, 0.15, 0.1, 0.12, 0.3]
+    t = np.concatenate([[0], np.cumsum(durs)])
+    return Timings(labels, t[:-1], t[1:], alphabet="espeak")
+
+
+def test_lip_vertices_are_told_apart_by_their_faps():
+    m = lips_model()
+    assert lip_vertices(m) == {"upper": (0, 0), "lower": (0, 1)}
+    assert calibrate_jaw_gain(m) == pytest.approx(0.0)
+    assert calibrate_jaw_gain(lips_model(0.8)) == pytest.approx(0.8)
+    assert calibrate_jaw_gain(lips_model(1.0)) == pytest.approx(1.0)
+
+
+def test_mesh_closure_on_generated_and_fixture_timings(realdata):
+    m = lips_model()
+    cases = [generated()] + [read_timings(p) for p in sorted((realdata / "speech").glob("*.json"))]
+    for t in cases:
+        s = lipsync(t, fps=25)
+        q = mesh_quality(m, s, t)
+        assert q["count"] > 0 and q["share"] == 1.0, q["failures"]
+        assert q["bound_model_units"] == pytest.approx(BOUND)
+        assert q["max_open_gap"] > 100 * MNS      # the mouth does open between closures
+
+
+def test_open_gap_scales_with_fapu_terms():
+    # gap on the mesh (model units) = MNS × (−P4 − P5) for this model: compare frame by frame
+    from mpeg4fa import decode
+    from mpeg4fa.quality import mesh_lip_gap
+
+    m = lips_model()
+    t = generated()
+    s = lipsync(t, fps=25)
+    gap = mesh_lip_gap(decode(m, s, exact=False), lip_vertices(m))
+    v = s.values.astype(np.float64)
+    assert np.allclose(gap, MNS * (-v[:, 3] - v[:, 4]), atol=1e-4)
+
+
+@pytest.mark.parametrize("jaw_factor", [1.0, 0.6, 1.5])
+def test_calibration_handles_a_lower_lip_carried_by_the_jaw(jaw_factor):
+    # a model whose jaw table also lowers the lower lip: the standard-convention stream (FAP 5 = −FAP 4 +
+    # press in a closure) leaves the lips open by about jaw_factor × P3; the calibrated stream closes them
+    m = lips_model(jaw_factor)
+    t = generated()
+    plain = mesh_quality(m, lipsync(t, fps=25), t)
+    cal = closure_calibration(m)
+    assert cal["jaw_gain"] == pytest.approx(jaw_factor)
+    fixed = mesh_quality(m, lipsync(t, fps=25, jaw_gain=cal["jaw_gain"], press=cal["press"]), t)
+    assert plain["share"] < 1.0 and fixed["share"] == 1.0
+
+
+def test_calibration_closes_a_model_whose_neutral_lips_are_apart():
+    m = lips_model(slit=1.0)      # neutral lower lip 1 model unit (34 MNS counts) below the upper: a slit
+    t = generated()
+    before = mesh_quality(m, lipsync(t, fps=25), t)
+    cal = closure_calibration(m)
+    assert cal["neutral_gap"] == pytest.approx(1.0) and cal["jaw_gain"] == pytest.approx(0.0)
+    after = mesh_quality(m, lipsync(t, fps=25, jaw_gain=cal["jaw_gain"], press=cal["press"]), t)
+    assert before["share"] < 1.0 and after["share"] == 1.0
+
+
+def with_marks(t: Timings) -> Timings:
+    from mpeg4fa.speech.timings import Bookmark
+
+    t.bookmarks = [Bookmark(0.25, "emo::-)"), Bookmark(0.9, "emo:surprise"), Bookmark(1.3, "emo::-(")]
+    return t
+
+
+def test_calibration_cancels_expressions_that_open_the_lips():
+    m = lips_model(joy_drop=3.0)
+    t = with_marks(generated())
+    cal = closure_calibration(m)
+    levels, gaps = cal["expression_gap"][1]
+    assert np.allclose(gaps, np.array(levels) * 3.0 / 63)          # D5: P = intensity, D = drop / 63
+    plain = mesh_quality(m, lipsync(t, fps=25), t)
+    fixed = mesh_quality(m, lipsync(t, fps=25, calibration=cal), t)
+    assert plain["share"] < 1.0 and fixed["share"] == 1.0
+    s = lipsync(t, fps=25, calibration=cal)
+    assert s.expression[:, 1].max() == 50                          # the expression itself is kept
+
+
+def _default_model():
+    from mpeg4fa.model import load_model
+
+    try:
+        return load_model(None)
+    except (ValidationError, FileNotFoundError) as exc:
+        pytest.skip(f"no embedded default model in this build yet: {exc}")
+
+
+def test_default_model_closes_every_bilabial(realdata):
+    model = _default_model()
+    cal = closure_calibration(model)
+    cases = [generated()] + [read_timings(p) for p in sorted((realdata / "speech").glob("*.json"))]
+    for t in cases + [with_marks(generated())]:
+        s = lipsync(t, fps=25, calibration=cal)
+        q = mesh_quality(model, s, t)
+        assert q["share"] == 1.0, q["failures"]
+        assert q["max_open_gap"] > 100 * float(model.fapu["MNS0"]) / 1024   # and the mouth does open
+
+
+def test_expression_dips_where_compensation_would_distort():
+    # joy opens these lips by 20 model units at 63: more than 150 FAP 5 units (4.4 model units) can cancel,
+    # so the intensity dips inside the closures — and only there
+    m = lips_model(joy_drop=20.0)
+    t = with_marks(generated())
+    cal = closure_calibration(m)
+    s = lipsync(t, fps=25, calibration=cal)
+    assert mesh_quality(m, s, t)["share"] == 1.0
+    fr_m = int(np.argmin(np.abs(s.times - (t.start[7] + t.end[7]) / 2)))     # /m/ 0.79–0.88 s
+    assert t.labels[7] == "m" and s.expression[fr_m, 0] == 1 and s.expression[fr_m, 1] < 20
+    fr_i = int(np.argmin(np.abs(s.times - (t.start[4] + t.end[4]) / 2)))     # /u:/, no closure near: joy 50
+    assert s.expression[fr_i, 1] == 50
+    assert (s.values[:, 4] <= 3720).all()
