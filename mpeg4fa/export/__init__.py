@@ -67,4 +67,4 @@ def format_for(path: str | Path, format: str | None = None) -> ExportFormat:
 def write(animation: Any, path: str | Path, format: str | None = None, **options: Any) -> list[Path]:
     """Write ``animation`` to ``path`` in ``format`` (or by suffix); returns the files written."""
     fmt = format_for(path, format)
-    return fmt.writer()(animation, Path(path), **options)
+    return fmt.writer()(animation, Path(path), format=fmt.name, **options)

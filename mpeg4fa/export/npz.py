@@ -1,0 +1,137 @@
+"""NPZ writer: the decoder's own layout (a contract; see docs/decoder.md).
+
+Members (all plain ``.npy``, no pickles; ``numpy.load(path)`` reads them):
+
+=================  ==================  ===============================================================
+``frame``          (T,) int64          frame numbers (D6)
+``time``           (T,) float64        seconds
+``mesh_names``     (M,) str            mesh instance names (DEF name or ``mesh<k>``), document order
+``points_000``     (T, N, 3) float32   mesh 0's points per frame, Face frame (D9); then ``points_001`` ...
+``faces_000``      (F, 3) int32        mesh 0's triangles; then ``faces_001`` ...
+``fps``            () float64          frame rate
+``feature_points`` (84, 3) float64     neutral Face-frame feature points, NaN rows where missing (only if
+                                       the model has any)
+=================  ==================  ===============================================================
+
+Streaming: ``write`` also takes an iterable of Animation chunks (``mpeg4fa.animate.decode_iter``); the
+points are streamed into the zip (ZIP64) with ``.npy`` headers for the final shape, so memory does not grow
+with the stream's length.  Meshes after the first are spooled through temporary files beside the output.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import zipfile
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any, BinaryIO
+
+import numpy as np
+
+from .._io import atomic_path
+from ..errors import ExportError
+
+
+def _header(f: BinaryIO, shape: tuple[int, ...], dtype: np.dtype) -> None:
+    np.lib.format.write_array_header_2_0(f, {"descr": np.lib.format.dtype_to_descr(np.dtype(dtype)),
+                                            "fortran_order": False, "shape": tuple(int(s) for s in shape)})
+
+
+def _member(zf: zipfile.ZipFile, name: str, arr: np.ndarray) -> None:
+    with zf.open(name + ".npy", "w", force_zip64=True) as f:
+        np.lib.format.write_array(f, arr if arr.flags.c_contiguous else arr.copy(order="C"), allow_pickle=False)
+
+
+def write(animation: Any, path: str | Path, *, compress: bool = False, **options: Any) -> list[Path]:
+    """Write an Animation (or an iterable of Animation chunks) to ``path`` (.npz); returns ``[path]``.
+
+    ``compress``: deflate the members (smaller, slower).  Other exporter options (e.g. ``bake``) do not apply
+    to NPZ and are refused.
+    """
+    from ..animate.animation import Animation
+
+    options.pop("format", None)
+    options.pop("progress", None)  # the CLI shows progress while decoding
+    unknown = {k for k, v in options.items() if v not in (None, False)}
+    if unknown:
+        raise ExportError(f"{path}: the npz format takes no option(s) {', '.join(sorted(unknown))}")
+    path = Path(path)
+    if isinstance(animation, Animation):
+        chunks: Iterable[Animation] = [animation]
+        total: int | None = animation.n_frames
+    else:
+        chunks = animation
+        total = None
+    method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
+    it = iter(chunks)
+    try:
+        first = next(it)
+    except StopIteration:
+        raise ExportError(f"{path}: nothing to write (no animation chunks)") from None
+    if total is None:
+        total = first.meta.get("n_frames_total")
+    n_meshes = len(first.meshes)
+    frames: list[np.ndarray] = []
+    times: list[np.ndarray] = []
+    written = 0
+    with atomic_path(path) as tmp, tempfile.TemporaryDirectory(prefix=".npz-", dir=path.parent or ".") as spool:
+        spool_files = [open(os.path.join(spool, f"m{k}.bin"), "w+b") for k in range(n_meshes)]
+        try:
+            with zipfile.ZipFile(tmp, "w", compression=method, allowZip64=True) as zf:
+                direct = None
+                if total is not None and n_meshes:
+                    direct = zf.open("points_000.npy", "w", force_zip64=True)
+                    m0 = first.meshes[0]
+                    _header(direct, (total,) + m0.points.shape[1:], np.float32)
+                chunk: Animation | None = first
+                while chunk is not None:
+                    if len(chunk.meshes) != n_meshes:
+                        raise ExportError(f"{path}: animation chunks disagree on the number of meshes")
+                    frames.append(np.asarray(chunk.frame_numbers, np.int64))
+                    times.append(np.asarray(chunk.times, np.float64))
+                    written += chunk.n_frames
+                    for k, m in enumerate(chunk.meshes):
+                        data = np.ascontiguousarray(m.points, dtype=np.float32)
+                        if data.shape[1:] != first.meshes[k].points.shape[1:]:
+                            raise ExportError(f"{path}: mesh {k} changes its point count between chunks")
+                        if k == 0 and direct is not None:
+                            direct.write(memoryview(data).cast("B"))
+                        else:
+                            spool_files[k].write(memoryview(data).cast("B"))
+                    chunk = next(it, None)
+                if total is not None and written != total:
+                    raise ExportError(f"{path}: expected {total} frames, got {written}")
+                if direct is not None:
+                    direct.close()
+                for k, m in enumerate(first.meshes):
+                    if k == 0 and direct is not None:
+                        continue
+                    f = spool_files[k]
+                    f.seek(0)
+                    with zf.open(f"points_{k:03d}.npy", "w", force_zip64=True) as out:
+                        _header(out, (written,) + m.points.shape[1:], np.float32)
+                        while True:
+                            buf = f.read(1 << 24)
+                            if not buf:
+                                break
+                            out.write(buf)
+                for k, m in enumerate(first.meshes):
+                    _member(zf, f"faces_{k:03d}", np.asarray(m.faces, np.int32).reshape(-1, 3))
+                _member(zf, "frame", np.concatenate(frames) if frames else np.zeros(0, np.int64))
+                _member(zf, "time", np.concatenate(times) if times else np.zeros(0))
+                names = [m.name for m in first.meshes]
+                _member(zf, "mesh_names", np.array(names, dtype=f"<U{max([1] + [len(n) for n in names])}"))
+                _member(zf, "fps", np.array(float(first.fps)))
+                if first.feature_points is not None:
+                    _member(zf, "feature_points", np.asarray(first.feature_points, np.float64))
+        finally:
+            for f in spool_files:
+                f.close()
+    return [path]
+
+
+def read(path: str | Path) -> dict[str, np.ndarray]:
+    """Load an NPZ written by :func:`write` into a dict of arrays (for tests and tools)."""
+    with np.load(path, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
