@@ -121,3 +121,10 @@ class Animation:
     @property
     def duration(self) -> float:
         return 0.0 if self.n_frames == 0 else float((self.frame_numbers[-1] + 1) / self.fps)
+
+    def check_exact(self, atol: float = 1e-4) -> float:
+        """Check that neutral + Σ weights·deltas through the transform chain reproduces ``meshes[m].points``;
+        returns the largest difference (``mpeg4fa.animate.exact``)."""
+        from .exact import check_exact
+
+        return check_exact(self, atol)

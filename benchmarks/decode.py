@@ -1,0 +1,135 @@
+"""Decoder speed (issue 5), printed as ratios measured in this one run.
+
+Model: 10k vertices, one FaceDefTables for each of the 66 low-level FAPs, 4 intervals each, every table moving
+the 10 % of vertices nearest a random centre (``mpeg4fa.model.build.synthetic_face``).  Stream: 10k frames,
+all 66 FAPs transmitted in every frame.
+
+* batch decode time vs this machine's roofline: max(output bytes ÷ memory-copy bandwidth, table flops ÷
+  float32 GEMM rate), both measured here; table flops = 2 × T × Σ_targets 3·K (the tables' non-zeros);
+* speed-up over the plain-loop reference decoder (``mpeg4fa.animate.reference``) on a frame subset, and the
+  largest difference between the two;
+* single-frame ``FaceModel.deform`` time.
+
+Usage: ``python benchmarks/decode.py [--frames 10000] [--vertices 10000]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from mpeg4fa import decode  # noqa: E402
+from mpeg4fa.animate.reference import reference_decode  # noqa: E402
+from mpeg4fa.fap.stream import FapStream  # noqa: E402
+from mpeg4fa.model import FaceModel  # noqa: E402
+from mpeg4fa.model.build import synthetic_face  # noqa: E402
+
+
+def best(fn, repeat: int = 3) -> float:
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return min(ts)
+
+
+def copy_bandwidth() -> float:
+    """Bytes per second of np.copyto between two pre-touched 256 MiB float32 buffers (best of 5)."""
+    a = np.ones(64 * 1024 * 1024, np.float32)
+    b = np.zeros_like(a)
+    t = best(lambda: np.copyto(b, a), 5)
+    return a.nbytes / t
+
+
+def gemm_rate() -> float:
+    """float32 GEMM flops per second (2048³, best of 3)."""
+    n = 2048
+    a = np.random.default_rng(0).random((n, n), dtype=np.float32)
+    b = np.random.default_rng(1).random((n, n), dtype=np.float32)
+    a @ b
+    return 2.0 * n ** 3 / best(lambda: a @ b, 3)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--frames", type=int, default=10_000)
+    ap.add_argument("--vertices", type=int, default=10_000)
+    ap.add_argument("--ref-frames", type=int, default=2)
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    scene = synthetic_face(args.vertices)
+    model = FaceModel.from_scene(scene)
+    t_build = time.perf_counter() - t0
+    rng = np.random.default_rng(7)
+    st = FapStream.empty(args.frames, 25.0)
+    for f in range(3, 69):
+        st.set_fap(f, rng.uniform(-450, 450, args.frames).round())
+    ct = model.targets[0]
+    nnz3 = 3 * sum(int(i.shape[0]) for i in ct.indices)
+    n = model.coords[0].neutral.shape[0]
+    table_flops = 2.0 * args.frames * nnz3
+    out_bytes = args.frames * n * 3 * 4
+    t0 = time.perf_counter()
+    decode(model, st.__class__.empty(2), range_check="lenient")   # compile the plan (not timed below)
+    t_plan = time.perf_counter() - t0
+    # the machine is shared: measure bandwidth, GEMM rate and the decode twice, interleaved; keep the best
+    bw, gemm, t_batch = 0.0, 0.0, float("inf")
+    for _ in range(2):
+        bw, gemm = max(bw, copy_bandwidth()), max(gemm, gemm_rate())
+        t0 = time.perf_counter()
+        anim = decode(model, st, range_check="lenient")
+        t_batch = min(t_batch, time.perf_counter() - t0)
+        if _ < 1:
+            del anim
+    roof = max(out_bytes / bw, table_flops / gemm)
+    plan = model._cache[("plan", "extrapolate", "fapu", "fapu")]
+    blocks = plan.inst[0]["blocks"]
+    gemm_flops = 2.0 * args.frames * sum(d.shape[0] * d.shape[1] for _, _, _, d in blocks)
+
+    sub = np.arange(args.ref_frames)
+    t0 = time.perf_counter()
+    ref = reference_decode(scene, _slice(st, sub), unmasked="hold")
+    t_ref = (time.perf_counter() - t0) / len(sub)
+    got = anim.meshes[0].points[sub].astype(np.float64)
+    diff = float(np.max(np.abs(got - ref[0])))
+    rel = float(np.max(np.abs(got - ref[0]) / np.maximum(1.0, np.abs(ref[0]))))
+    per_frame = t_batch / args.frames
+
+    one = {3: 300.0}
+    allf = {f: float(v) for f, v in zip(range(3, 69), st.values[0, 2:])}
+    model.deform(allf)
+    t_def1 = np.median([best(lambda: model.deform(one), 1) for _ in range(50)])
+    t_def = np.median([best(lambda: model.deform(allf), 1) for _ in range(50)])
+    t_def_min = best(lambda: model.deform(allf), 50)
+    del anim
+
+    print(f"model: {n} vertices, {len(ct)} targets (66 FAPs x 4 intervals), build {t_build:.2f} s, "
+          f"plan {t_plan:.2f} s")
+    print(f"machine: copy {bw / 1e9:.2f} GB/s, float32 GEMM {gemm / 1e9:.1f} GFLOP/s")
+    print(f"stream: {args.frames} frames; output {out_bytes / 1e9:.2f} GB; table {table_flops / 1e9:.2f} GFLOP")
+    print(f"roofline: max({out_bytes / bw:.3f} s memory, {table_flops / gemm:.3f} s flops) = {roof:.3f} s")
+    roof_basis = max(out_bytes / bw, gemm_flops / gemm)
+    print(f"batch decode: {t_batch:.3f} s  -> {t_batch / roof:.2f} x roofline (target <= 2)")
+    print(f"  the compiled basis: {len(blocks)} column segments, GEMMs of {gemm_flops / 1e9:.1f} GFLOP "
+          f"({gemm_flops / table_flops:.1f} x the tables' non-zeros) at {gemm_flops / t_batch / 1e9:.0f} GFLOP/s; "
+          f"vs the roofline of that basis ({roof_basis:.3f} s): {t_batch / roof_basis:.2f} x")
+    print(f"reference: {t_ref:.3f} s/frame vs {per_frame * 1e3:.3f} ms/frame -> {t_ref / per_frame:.0f} x "
+          f"(target >= 200); max |diff| {diff:.2e} (relative {rel:.2e}; target 1e-5)")
+    print(f"deform: all 66 FAPs median {t_def * 1e3:.3f} ms (best {t_def_min * 1e3:.3f}), one FAP "
+          f"{t_def1 * 1e3:.3f} ms (target < 1 ms)")
+
+
+def _slice(st: FapStream, rows: np.ndarray) -> FapStream:
+    return FapStream(fps=st.fps, frame_numbers=st.frame_numbers[rows], mask=st.mask[rows], values=st.values[rows],
+                     viseme=st.viseme[rows], expression=st.expression[rows], source=st.source)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,473 @@
+"""Compiled decode plans (batch GEMM and single-frame paths) for one model and one set of unit/beyond options.
+
+Vectorisation (D3): every (table, FaceDefMesh entry, interval) is a morph target with weight
+w[t, j] = s_f · ℓ_j(P_t), ℓ_j(P) = clip(P, lo_j, hi_j) − clip(0, lo_j, hi_j); lo_0 = −∞ / hi_{N−2} = +∞ under
+``beyond="extrapolate"``, the finite borders under ``"clamp"`` (which equals clamping P into [I_0, I_{N−1}]).
+Batch points = [W 1] @ [B; neutral] as float32 GEMMs over contiguous column segments chosen so that each GEMM
+uses only the targets that touch it; static Transform chains are folded into B (D9).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .. import spec
+from ..errors import Diagnostic
+from ..model import tables as _tab
+from ..model._geometry import axis_angle_to_quat, quat_mul, trs_affine
+from ..model.facemodel import FaceModel
+from .animation import AnimatedMesh, Animation, DeformedCoord, MorphTarget, TransformTrack
+
+_NO_CH = _tab.N_CHANNELS  # index of the all-zero amplitude column
+
+
+def _unit_for(model: FaceModel, fap_id: int, use_fapu: bool, missing: dict[int, Any] | None = None) -> float:
+    """s_f (D3) / FAPU_f (D4) of a table: 1 for FAP 1/2 or when model units are chosen, AU for angles.  If the
+    needed length FAPU is unavailable (D1, D12) the FAP is recorded in ``missing`` (fap → the D1 error) and 0 is
+    returned; the decoder raises that error as soon as the FAP has a non-zero value."""
+    if fap_id <= 2 or not use_fapu:
+        return 1.0
+    u = spec.fap(fap_id).units
+    if u == "AU":
+        return spec.AU
+    name = u + "0"
+    if name in model.fapu_errors:
+        if missing is None:
+            raise model.fapu_errors[name]
+        missing[fap_id] = model.fapu_errors[name]
+        return 0.0
+    return model.fapu[name] / 1024.0
+
+
+class _CoordPlan:
+    """Per Coordinate: target borders, scales, channels, vertex indices and raw D per target."""
+
+    def __init__(self, model: FaceModel, c: int, beyond: str, table_units: str, missing: dict[int, Any]) -> None:
+        ct = model.targets[c]
+        self.n_t = n_t = len(ct)
+        neutral = model.coords[c].neutral
+        n = neutral.shape[0]
+        self.neutral = neutral
+        if n_t:
+            ext = beyond == "extrapolate"
+            self.lo = np.where(ct.first & ext, -np.inf, ct.lo)
+            self.hi = np.where(ct.last & ext, np.inf, ct.hi)
+            self.scale = np.array([_unit_for(model, int(f), table_units == "fapu", missing)
+                                   for f in ct.fap_id])
+            self.ch0 = ct.channels[:, 0].copy()
+            self.ch1 = np.where(ct.channels[:, 1] >= 0, ct.channels[:, 1], _NO_CH)
+            active = np.unique(np.concatenate(ct.indices)) if n_t else np.zeros(0, np.int64)
+        else:
+            self.lo = self.hi = self.scale = np.zeros(0)
+            self.ch0 = self.ch1 = np.zeros(0, np.int64)
+            active = np.zeros(0, np.int64)
+        self.active = active
+        self.target_disp = ct.disp  # per target (K, 3) raw D (model units per FAP unit before s_f)
+        self.target_indices = [np.asarray(i, np.int64) for i in ct.indices]
+        self.targets = [
+            MorphTarget(name=ct.names[j], fap_id=int(ct.fap_id[j]), select=int(ct.select[j]),
+                        interval=int(ct.interval[j]), lo=float(ct.lo[j]), hi=float(ct.hi[j]),
+                        indices=np.asarray(ct.indices[j], np.int64),
+                        deltas=(ct.disp[j] * self.scale[j]).astype(np.float32))
+            for j in range(n_t)]
+        self._clip0 = np.clip(0.0, self.lo, self.hi) if n_t else np.zeros(0)
+
+    def lengths(self, amp: np.ndarray) -> np.ndarray:
+        """ℓ (T, n_t) float64 for channel amplitudes amp (T, N_CHANNELS + 1) (D3, D5)."""
+        lo, hi, c0 = self.lo, self.hi, self._clip0
+        out = np.clip(amp[:, self.ch0], lo, hi) - c0
+        out += np.clip(amp[:, self.ch1], lo, hi) - c0
+        return out
+
+
+class _Plan:
+    """Everything that depends on the model and the decode options but not on the frames."""
+
+    def __init__(self, model: FaceModel, beyond: str, table_units: str, transform_units: str) -> None:
+        self.model = model
+        #: FAP → the D1 error for FAPs whose tables need an unavailable FAPU (raised when the FAP is used)
+        self.missing: dict[int, Any] = {}
+        self.coords = [_CoordPlan(model, c, beyond, table_units, self.missing) for c in range(len(model.coords))]
+        # transform ops grouped by node, in composition order (already sorted, D4/D5/D13)
+        self.node_ops: dict[int, list[tuple[_tab.TransformOp, float]]] = {}
+        for op in model.ops:
+            unit = _unit_for(model, op.fap_id, transform_units == "fapu", self.missing)
+            self.node_ops.setdefault(id(op.node), []).append((op, unit))
+        self.animated = [id(t.node) in self.node_ops for t in model.transforms]
+        # per mesh instance: column blocks of the basis, with a static chain folded in (or local, if animated)
+        self.inst: list[dict[str, Any]] = []
+        for m in model.meshes:
+            cp = self.coords[m.coord]
+            animated = any(self.animated[k] for k in m.chain)
+            if animated:
+                lin, off = np.eye(3), np.zeros(3)
+            else:
+                lin, off = model.instance_affine(m)
+            neutral = (cp.neutral @ lin.T + off).astype(np.float32)
+            self.inst.append({"animated": animated, "neutral": neutral,
+                              "blocks": _blocks(cp, lin, neutral)})
+        self._deform: list[_DeformCoord] | None = None
+        self._neutral_affine: list[tuple[np.ndarray, np.ndarray]] | None = None
+        self._static_affine = [None if d["animated"] else model.instance_affine(m)
+                               for m, d in zip(model.meshes, self.inst)]
+
+    def deform(self, amp: np.ndarray) -> list[np.ndarray]:
+        """One frame: amp (1, N_CHANNELS + 1) → per mesh instance (N, 3) float32 Face-frame points."""
+        model = self.model
+        if self._deform is None:
+            self._deform = [_DeformCoord(cp, model.targets[c]) for c, cp in enumerate(self.coords)]
+        local = []
+        for cp, dc in zip(self.coords, self._deform):
+            pts = cp.neutral.astype(np.float32)
+            if cp.n_t:
+                dc.add_to(pts, cp.lengths(amp)[0] * cp.scale)
+            local.append(pts)
+        # Transform instances whose node has an op with a non-zero amplitude in this frame; the others keep
+        # their neutral affine (precomputed)
+        if self._neutral_affine is None:
+            self._neutral_affine = [tr.affine() for tr in model.transforms]
+        row = amp[0]
+        affine = list(self._neutral_affine)
+        done: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        for k, tr in enumerate(model.transforms):
+            key = id(tr.node)
+            ops = self.node_ops.get(key)
+            if not ops:
+                continue
+            if key not in done:
+                fields = _scalar_fields(tr, ops, row)
+                if fields is None:
+                    continue
+                done[key] = trs_affine(fields[0], fields[1], fields[2], tr.center, tr.scale_orientation)
+            affine[k] = done[key]
+        out = []
+        for mi, m in enumerate(model.meshes):
+            aff = self._static_affine[mi]
+            if aff is None:
+                lin, off = np.eye(3), np.zeros(3)
+                for k in m.chain:
+                    li, oi = affine[k]
+                    off = lin @ oi + off
+                    lin = lin @ li
+                aff = (lin, off)
+            lin, off = aff
+            p = local[m.coord]
+            if not (np.array_equal(lin, np.eye(3)) and not off.any()):
+                p = (p @ lin.T.astype(np.float32)) + off.astype(np.float32)
+            elif len(out) and any(o is p for o in out):
+                p = p.copy()
+            out.append(p)
+        return out
+
+    # ---------------------------------------------------------------- transforms (D4)
+    def transform_fields(self, amp: np.ndarray, frame_numbers: np.ndarray, diags: list[Diagnostic] | None,
+                         only: set[int] | None = None) -> list[tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+        """Per Transform instance: translation (T, 3), rotation quaternion (T, 4) xyzw, scale (T, 3) after D4
+        (``only``: node ids to compute; the others give None).  Ops with an all-zero amplitude are skipped."""
+        t = amp.shape[0]
+        by_node: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        out: list[tuple[np.ndarray, np.ndarray, np.ndarray] | None] = []
+        for k, tr in enumerate(self.model.transforms):
+            key = id(tr.node)
+            if only is not None and key not in only:
+                out.append(None)
+                continue
+            if key not in by_node:
+                q = np.broadcast_to(tr.rotation_quat, (t, 4)).copy()
+                s = np.broadcast_to(tr.scale, (t, 3)).copy()
+                tt = np.broadcast_to(tr.translation, (t, 3)).copy()
+                for op, unit in self.node_ops.get(key, []):
+                    a = amp[:, op.channel] * unit
+                    if not a.any():
+                        continue
+                    if op.kind == "rotation":
+                        q = quat_mul(q, axis_angle_to_quat(op.axis, a * op.angle))
+                    elif op.kind == "translation":
+                        tt += a[:, None] * op.vec
+                    else:
+                        s *= 1.0 + a[:, None] * (op.vec - 1.0)
+                        if diags is not None:
+                            bad = np.nonzero(np.any(s <= 0, axis=1))[0]
+                            if bad.size:
+                                diags.append(Diagnostic(
+                                    f"FAP {op.fap_id} ({spec.FAP_NAMES[op.fap_id]}) makes a scale component of "
+                                    f"Transform {tr.name} \u2264 0 in frame {int(frame_numbers[bad[0]])} "
+                                    f"({bad.size} frames); used as computed (D4)", self.model.source,
+                                    code="D4"))
+                by_node[key] = (tt, q, s)
+            out.append(by_node[key])
+        return out
+
+    def _fill_points(self, flat: np.ndarray, w32: np.ndarray, blocks) -> None:
+        """flat (T, 3N) float32 output ← [W 1] @ [B; neutral], block by block, SUB_CHUNK frames at a time.
+
+        The neutral points are the last row of each block (weight column of ones), so each output element is
+        written once, by the GEMM itself."""
+        t = flat.shape[0]
+        w_ext = np.empty((min(t, SUB_CHUNK), w32.shape[1] + 1), np.float32)
+        for s0 in range(0, t, SUB_CHUNK):
+            s1 = min(t, s0 + SUB_CHUNK)
+            w = w_ext[: s1 - s0]
+            w[:, :-1] = w32[s0:s1]
+            w[:, -1] = 1.0
+            for a, e, tj, dense in blocks:
+                view = flat[s0:s1, a:e]
+                if tj.shape[0] == 1:
+                    view[...] = dense[0]
+                else:
+                    np.matmul(w[:, tj], dense, out=view)
+
+    # ---------------------------------------------------------------- one chunk
+    def run(self, amp: np.ndarray, frame_numbers: np.ndarray, times: np.ndarray, fps: float,
+            diags: list[Diagnostic], exact: bool = True) -> Animation:
+        model = self.model
+        t = amp.shape[0]
+        fields = self.transform_fields(amp, frame_numbers, diags)
+        weights = [cp.lengths(amp) if cp.n_t else np.zeros((t, 0)) for cp in self.coords]
+        w32 = [(w * cp.scale).astype(np.float32) for w, cp in zip(weights, self.coords)]
+        affines: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+        def chain_affine(chain: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+            lin = np.broadcast_to(np.eye(3), (t, 3, 3))
+            off = np.zeros((t, 3))
+            for k in chain:
+                if k not in affines:
+                    tr = model.transforms[k]
+                    tt, q, s = fields[k]
+                    affines[k] = trs_affine(tt, q, s, tr.center, tr.scale_orientation)
+                li, oi = affines[k]
+                off = (lin @ oi[..., None])[..., 0] + off
+                lin = lin @ li
+            return lin, off
+
+        meshes = []
+        for mi, m in enumerate(model.meshes):
+            cp = self.coords[m.coord]
+            d = self.inst[mi]
+            n = cp.neutral.shape[0]
+            pts = np.empty((t, n, 3), np.float32)
+            self._fill_points(pts.reshape(t, 3 * n), w32[m.coord], d["blocks"])
+            if d["animated"]:
+                lin, off = chain_affine(m.chain)
+                _apply_affine(pts, lin, off)
+            meshes.append(AnimatedMesh(name=m.name, faces=m.faces, points=pts, coord=m.coord,
+                                       transform=m.transform, color=m.color, vertex_colors=m.vertex_colors,
+                                       texcoords=m.texcoords))
+        coords = []
+        if exact:
+            coords = [DeformedCoord(neutral=cp.neutral.astype(np.float32), targets=cp.targets, weights=w)
+                      for cp, w in zip(self.coords, weights)]
+        tracks = [TransformTrack(name=tr.name, parent=tr.parent, center=tr.center.copy(),
+                                 scale_orientation=tr.scale_orientation.copy(), translation=f[0], rotation=f[1],
+                                 scale=f[2], animated=self.animated[k])
+                  for k, (tr, f) in enumerate(zip(model.transforms, fields))]
+        fp = model.feature_points.copy() if model.fp_present.any() else None
+        return Animation(frame_numbers=np.asarray(frame_numbers, np.int64), times=np.asarray(times, np.float64),
+                         fps=float(fps), meshes=meshes, coords=coords, transforms=tracks, warnings=diags,
+                         feature_points=fp)
+
+
+def _apply_affine(pts: np.ndarray, lin: np.ndarray, off: np.ndarray, frames: int = 32) -> None:
+    """pts (T, N, 3) float32 ← pts @ lin[t]ᵀ + off[t] in place, a few frames at a time (no second
+    full-size array; the temporary stays small)."""
+    lin_t = np.ascontiguousarray(lin.transpose(0, 2, 1), dtype=np.float32)
+    off32 = off.astype(np.float32)[:, None, :]
+    t = pts.shape[0]
+    buf = np.empty((min(frames, t),) + pts.shape[1:], np.float32)
+    for s0 in range(0, t, frames):
+        s1 = min(t, s0 + frames)
+        b = buf[: s1 - s0]
+        np.matmul(pts[s0:s1], lin_t[s0:s1], out=b)
+        np.add(b, off32[s0:s1], out=pts[s0:s1])
+
+
+BIN = 32               # vertex granularity of the column segmentation
+MAX_SEGMENT = 4096     # longest column segment (vertices)
+SEGMENT_OVERHEAD = 1e5    # cost of one extra GEMM call, in flops per frame (call overhead, small-GEMM loss)
+SUB_CHUNK = 2048       # frames per GEMM call
+
+
+def _segments(indices: list[np.ndarray], n: int) -> np.ndarray:
+    """Split the vertex range 0..n into contiguous column segments (borders on multiples of BIN) minimising
+    Σ_segments (6 · |targets touching it| · width + SEGMENT_OVERHEAD): a dynamic programme over bins, so each
+    GEMM uses only the targets that move some vertex of its segment."""
+    nb = (n + BIN - 1) // BIN
+    if not indices or nb <= 1:
+        return np.array([0, n], np.int64)
+    touch = np.zeros((len(indices), nb), bool)
+    for j, idx in enumerate(indices):
+        touch[j, idx // BIN] = True
+    max_len = max(1, MAX_SEGMENT // BIN)
+    best = np.full(nb + 1, np.inf)
+    best[0] = 0.0
+    back = np.zeros(nb + 1, np.int64)
+    width = np.minimum(np.arange(1, nb + 1) * BIN, n)
+    for a in range(nb):
+        stop = min(nb, a + max_len)
+        cum = np.logical_or.accumulate(touch[:, a:stop], axis=1).sum(axis=0)      # |T[a, b)| for b = a+1..
+        w = width[a:stop] - a * BIN
+        cost = best[a] + 6.0 * cum * w + SEGMENT_OVERHEAD
+        ends = np.arange(a + 1, stop + 1)
+        better = cost < best[ends]
+        best[ends[better]] = cost[better]
+        back[ends[better]] = a
+    cuts = [nb]
+    while cuts[-1] > 0:
+        cuts.append(int(back[cuts[-1]]))
+    return np.minimum(np.array(cuts[::-1], np.int64) * BIN, n)
+
+
+def _blocks(cp: _CoordPlan, lin: np.ndarray, neutral: np.ndarray) -> list[tuple[int, int, np.ndarray, np.ndarray]]:
+    """Column blocks of a Coordinate's basis: per segment of ``_segments``, the targets that move any of them (plus
+    the index n_t of the ones column) and the dense (n_tb + 1, 3·width) float32 block of raw D (rotated by
+    ``lin``) whose last row is the neutral (Face-frame, or local if the chain is animated) points.
+
+    Only the targets touching a block take part in its GEMM, so the work follows the tables' sparsity when
+    vertex order has spatial locality (as meshes usually do); a block no target touches is a copy."""
+    n = neutral.shape[0]
+    ct_idx = cp.target_indices
+    bounds = _segments(ct_idx, n)
+    seg_of = np.searchsorted(bounds, np.arange(0, n, BIN), side="right") - 1   # bin → segment
+    touched: list[set[int]] = [set() for _ in range(len(bounds) - 1)]
+    for j, idx in enumerate(ct_idx):
+        for b in np.unique(seg_of[idx // BIN]).tolist():
+            touched[b].add(j)
+    out = []
+    flat_neutral = neutral.reshape(-1)
+    for b, tset in enumerate(touched):
+        a, e = int(bounds[b]), int(bounds[b + 1])
+        tj = np.array(sorted(tset) + [cp.n_t], np.int64)          # cp.n_t: the column of ones (neutral row)
+        dense = np.zeros((tj.shape[0] - 1, e - a, 3), np.float64)
+        for r, j in enumerate(tj[:-1].tolist()):
+            idx = ct_idx[j]
+            sel = (idx >= a) & (idx < e)
+            dense[r, idx[sel] - a] = cp.target_disp[j][sel]
+        dense = (dense @ lin.T).reshape(tj.shape[0] - 1, 3 * (e - a))
+        dense = np.vstack([dense, flat_neutral[None, 3 * a:3 * e]]).astype(np.float32)
+        out.append((3 * a, 3 * e, tj, dense))
+    return out
+
+
+def _scalar_fields(tr, ops, row: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """D4 for one frame in plain floats (the batch path's quaternion arithmetic, without array overhead):
+    translation (3,), rotation quaternion (4,) xyzw, scale (3,); None when no op has a non-zero amplitude."""
+    import math
+
+    qx, qy, qz, qw = (float(x) for x in tr.rotation_quat)
+    sx, sy, sz = (float(x) for x in tr.scale)
+    tx, ty, tz = (float(x) for x in tr.translation)
+    moved = False
+    for op, unit in ops:
+        a = float(row[op.channel]) * unit
+        if a == 0.0:
+            continue
+        moved = True
+        if op.kind == "rotation":
+            h = 0.5 * a * op.angle
+            sh = math.sin(h)
+            bx, by, bz, bw = op.axis[0] * sh, op.axis[1] * sh, op.axis[2] * sh, math.cos(h)
+            qx, qy, qz, qw = (qw * bx + qx * bw + qy * bz - qz * by, qw * by - qx * bz + qy * bw + qz * bx,
+                              qw * bz + qx * by - qy * bx + qz * bw, qw * bw - qx * bx - qy * by - qz * bz)
+        elif op.kind == "translation":
+            tx, ty, tz = tx + a * op.vec[0], ty + a * op.vec[1], tz + a * op.vec[2]
+        else:
+            sx *= 1.0 + a * (op.vec[0] - 1.0)
+            sy *= 1.0 + a * (op.vec[1] - 1.0)
+            sz *= 1.0 + a * (op.vec[2] - 1.0)
+    if not moved:
+        return None
+    return np.array([tx, ty, tz]), np.array([qx, qy, qz, qw]), np.array([sx, sy, sz])
+
+
+class _DeformCoord:
+    """Single-frame fast path (``deform``): few active FaceDefMesh entries → per-entry fancy adds (O(their
+    rows)); many → one sparse matrix–vector product over the tables' non-zeros (scipy CSR, float32)."""
+
+    def __init__(self, cp: _CoordPlan, ct: _tab.CoordTargets) -> None:
+        self.n_t = cp.n_t
+        if not cp.n_t:
+            return
+        entries, first = np.unique(ct.entry, return_index=True)
+        entries = entries[np.argsort(first)]
+        n_int = np.array([int(np.count_nonzero(ct.entry == e)) for e in entries])
+        mi = int(n_int.max())
+        tgt = np.full((entries.shape[0], mi), cp.n_t, np.int64)   # cp.n_t → the appended zero weight
+        v_rows, d_rows = [], []
+        for ei, e in enumerate(entries.tolist()):
+            js = np.nonzero(ct.entry == e)[0]
+            tgt[ei, : js.shape[0]] = js
+            idx = cp.target_indices[js[0]]
+            d = np.zeros((idx.shape[0], mi, 3))
+            for r, j in enumerate(js.tolist()):
+                d[:, r] = ct.disp[j]
+            v_rows.append(idx)
+            d_rows.append(d)
+        self.tgt = tgt
+        self.n_rows = int(sum(i.shape[0] for i in v_rows))
+        self.nnz = int(sum(i.shape[0] * int(k) * 3 for i, k in zip(v_rows, n_int)))
+        # per-entry layout for frames where only a few entries move: vertex indices (unique within an entry,
+        # D2) and D as (n_intervals, K, 3) float32
+        self.entry_idx = v_rows
+        self.entry_d = [np.ascontiguousarray(d.transpose(1, 0, 2), dtype=np.float32) for d in d_rows]
+        self.entry_rows = np.array([i.shape[0] for i in v_rows])
+        self.n = cp.neutral.shape[0]
+        self._csr = None
+        self._csr_parts = (v_rows, d_rows, tgt)
+
+    def csr(self):
+        """(3N, n_t + 1) float32 CSR matrix M with M[3v + c, j] = D of target j at vertex v, coordinate c:
+        many active entries → local += (M @ w).reshape(N, 3), one C loop over the non-zeros (scipy)."""
+        if self._csr is None:
+            from scipy import sparse
+
+            v_rows, d_rows, tgt = self._csr_parts
+            rows, cols, vals = [], [], []
+            for ei, (idx, d) in enumerate(zip(v_rows, d_rows)):
+                for i in range(d.shape[1]):
+                    j = int(tgt[ei, i])
+                    if j == self.n_t:
+                        continue
+                    for c in range(3):
+                        rows.append(3 * idx + c)
+                        cols.append(np.full(idx.shape[0], j, np.int64))
+                        vals.append(d[:, i, c])
+            m = sparse.csr_matrix((np.concatenate(vals).astype(np.float32),
+                                   (np.concatenate(rows), np.concatenate(cols))), shape=(3 * self.n, self.n_t + 1))
+            m.sum_duplicates()
+            m.indices = m.indices.astype(np.int32)
+            m.indptr = m.indptr.astype(np.int32)
+            self._csr = m
+        return self._csr
+
+    def add_to(self, local: np.ndarray, w: np.ndarray) -> None:
+        """local (N, 3) float32 += Σ weights × D for one frame; w (n_t,) scaled weights s_f·ℓ."""
+        if not self.n_t:
+            return
+        we = np.append(w, 0.0).astype(np.float32)[self.tgt]          # (E, max_intervals)
+        active = we.any(axis=1)
+        if not active.any():
+            return
+        act = np.flatnonzero(active)
+        # cost model (measured on a 2-core machine): ~12 µs per entry + ~15 ns per row, vs ~1 ns per non-zero
+        if 12e-6 * act.shape[0] + 15e-9 * float(self.entry_rows[act].sum()) < 1e-9 * self.nnz:
+            for ei in act.tolist():
+                wi = we[ei]
+                d = self.entry_d[ei]
+                nzi = np.flatnonzero(wi).tolist()
+                contrib = d[nzi[0]] * wi[nzi[0]]
+                for i in nzi[1:]:
+                    contrib += d[i] * wi[i]
+                local[self.entry_idx[ei]] += contrib
+            return
+        wfull = np.append(w, 0.0).astype(np.float32)
+        local += (self.csr() @ wfull).reshape(-1, 3)
+
+
+def _plan(model: FaceModel, beyond: str, table_units: str, transform_units: str) -> _Plan:
+    key = ("plan", beyond, table_units, transform_units)
+    p = model._cache.get(key)
+    if p is None:
+        p = model._cache[key] = _Plan(model, beyond, table_units, transform_units)
+    return p

@@ -1,0 +1,137 @@
+"""``mpeg4fa decode STREAM.fap [--model SCENE] -o OUT.npz``: decode a FAP stream on a face model."""
+
+from __future__ import annotations
+
+import click
+
+from ._common import progress
+
+
+def _mirror(value: str) -> bool | str:
+    return {"off": False, "on": True, "lr": "lr", "io": "io"}[value]
+
+
+def _token_columns(diags, stream_path) -> None:
+    """Give D11 warnings the column of the token they name (the FapStream keeps record lines only)."""
+    want = [d for d in diags if d.code == "D11" and d.line and d.col is None and "token" in d.extra]
+    if not want or stream_path is None:
+        return
+    try:
+        with open(stream_path, "rb") as f:
+            lines = f.read().decode("utf-8", errors="replace").splitlines()
+    except OSError:
+        return
+    import re
+
+    for d in want:
+        if d.line > len(lines):
+            continue
+        text = lines[d.line - 1]
+        toks = [(m.start() + 1, m.group()) for m in re.finditer(r"[^ \t]+", text)]
+        k = int(d.extra["token"])
+        if 0 <= k < len(toks):
+            d.col = toks[k][0]
+
+
+@click.command("decode")
+@click.argument("stream", required=False, type=click.Path(dir_okay=False))
+@click.option("-m", "--model", "model_path", type=click.Path(dir_okay=False),
+              help="Face scene (.wrl, .wrl.gz, .bt); default: the embedded default model.")
+@click.option("-o", "--output", required=True, type=click.Path(), help="Output file (or folder for sequences).")
+@click.option("--format", "fmt", default=None, help="Export format (npz, glb, gltf, usdc, usda, obj, ply); "
+              "default: from the output suffix.")
+@click.option("--unmasked", type=click.Choice(["hold", "zero", "interpolate"]), default="hold", show_default=True,
+              help="Value of FAPs not transmitted in a frame (D6).")
+@click.option("--beyond", type=click.Choice(["extrapolate", "clamp"]), default="extrapolate", show_default=True,
+              help="FAP values beyond the outer interval borders (D3).")
+@click.option("--table-units", type=click.Choice(["fapu", "model"]), default="fapu", show_default=True,
+              help="FaceDefMesh displacements per FAPU or per model unit (D3).")
+@click.option("--transform-units", type=click.Choice(["fapu", "model"]), default="fapu", show_default=True,
+              help="FaceDefTransform amplitude P×FAPU or P (D4).")
+@click.option("--highlevel-amplitude", type=click.Choice(["raw", "unit"]), default="raw", show_default=True,
+              help="Viseme/expression amplitudes 0..63 or 0..1 (D5).")
+@click.option("--mirror", type=click.Choice(["off", "on", "lr", "io"]), default="off", show_default=True,
+              help="Fill never-transmitted FAPs from left/right and inner/outer counterparts (D7).")
+@click.option("--fapu", default=None,
+              help="Explicit FAPU distances, e.g. ES0=69,IRISD0=16,ENS0=51,MNS0=30,MW0=50 (D1).")
+@click.option("--face", default=None, help="DEF name of the Face node to use (D9).")
+@click.option("--fit", type=click.Choice(["ignore", "error"]), default="ignore", show_default=True,
+              help="A Face with FIT: warn and ignore it, or refuse it (D8).")
+@click.option("--range-check", type=click.Choice(["default", "strict", "lenient"]), default="default",
+              show_default=True, help="FAP value range checks (D10).")
+@click.option("--v20-divisor", type=float, default=1.0, show_default=True,
+              help="Divide low-level values of version-2.0 .fap files (20 = VREng; D14).")
+@click.option("--strict-bifs", is_flag=True, help="FAP node fields: GPAC names only, no aliases (D17).")
+@click.option("--displacement-order", type=click.Choice(["vertex", "interval"]), default="vertex",
+              show_default=True, help="FaceDefMesh displacements layout (D2).")
+@click.option("--scene-format", type=click.Choice(["auto", "vrml", "bt"]), default="auto", show_default=True,
+              help="Scene file syntax (D9).")
+@click.option("--lenient", is_flag=True, help="Recoverable .fap problems become warnings (D14.10).")
+@click.option("--chunk", type=click.IntRange(1), default=1024, show_default=True,
+              help="Frames decoded per chunk (memory does not grow with the stream).")
+@click.option("--no-exact", is_flag=True, help="Skip the morph-target form (npz only needs baked points).")
+@click.option("--bake", is_flag=True,
+              help="glTF: per-frame morph targets instead of the exact tables (exporter option).")
+@click.option("--audio", type=click.Path(dir_okay=False), default=None, help="glb/gltf/usd: WAV file to reference.")
+@click.option("--progress/--no-progress", "show_progress", default=True, help="Progress bar on stderr.")
+@click.option("-q", "--quiet", is_flag=True, help="Do not print warnings.")
+def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, transform_units, highlevel_amplitude,
+           mirror, fapu, face, fit, range_check, v20_divisor, strict_bifs, displacement_order, scene_format,
+           lenient, chunk, no_exact, bake, audio, show_progress, quiet):
+    """Decode STREAM (.fap) on a face model and write meshes per frame (NPZ layout: docs/decoder.md).
+
+    Without STREAM, the scene's FAP node is decoded as one frame (D17).
+    """
+    from ..animate import decode as decode_all, decode_iter
+    from ..export import format_for, write
+    from ..model import load_model, parse_fapu_option
+
+    fmt_entry = format_for(output, fmt)
+    fapu_map = parse_fapu_option(fapu) if fapu else None
+    model = load_model(model_path, face=face, fapu=fapu_map, displacement_order=displacement_order, fit=fit,
+                       scene_format=scene_format, strict_bifs=strict_bifs)
+    opts = dict(unmasked=unmasked, beyond=beyond, table_units=table_units, transform_units=transform_units,
+                highlevel_amplitude=highlevel_amplitude, mirror=_mirror(mirror), range_check=range_check,
+                strict_bifs=strict_bifs)
+    diags = []
+    streaming = (stream is not None and fmt_entry.name == "npz" and unmasked != "interpolate"
+                 and mirror == "off")
+    fap_stream = None
+    if stream is not None and not streaming:
+        from ..fap import read_fap
+
+        fap_stream = read_fap(stream, lenient=lenient, range_check=range_check, v20_divisor=v20_divisor)
+        diags += list(fap_stream.warnings)
+    if fmt_entry.name == "npz":
+        if streaming:
+            from ..fap import iter_fap
+
+            source = iter_fap(stream, chunk, lenient=lenient, range_check=range_check, v20_divisor=v20_divisor)
+            n_chunks = None
+        else:
+            source = fap_stream
+            total = fap_stream.n_frames if fap_stream is not None else 1
+            n_chunks = max(1, -(-total // chunk))
+
+        def chunks():
+            for piece in decode_iter(model, source, chunk=chunk, exact=not no_exact, **opts):
+                diags.extend(piece.warnings)
+                yield piece
+
+        write(progress(chunks(), n_chunks, "decode", enabled=show_progress), output, format=fmt_entry.name,
+              bake=bake, audio=audio)
+    else:
+        anim = decode_all(model, fap_stream, **opts)
+        diags.extend(anim.warnings)
+        extra = {k: v for k, v in (("bake", bake), ("audio", audio)) if v}
+        if fmt_entry.name in ("glb", "gltf"):
+            extra["diagnostics"] = diags
+        write(anim, output, format=fmt_entry.name, **extra)
+    if not quiet:
+        _token_columns(diags, stream)
+        seen = set()
+        for d in diags:
+            text = str(d)
+            if text not in seen:
+                seen.add(text)
+                click.echo(text, err=True)

@@ -1,0 +1,49 @@
+"""Face models: ``FaceModel.from_scene(scene)`` and ``load_model(path)`` (D1, D2, D4, D5, D8, D9, D12).
+
+``load_model(None)`` loads the embedded default model (``mpeg4fa._models/default_face.wrl[.gz]``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+from ..errors import ValidationError
+from .facemodel import CoordInfo, FaceModel, MeshInstance, TransformInfo
+from .fapu import explicit_fapu, parse_fapu_option
+from .tables import CoordTargets, TableInfo, TransformOp
+
+__all__ = ["FaceModel", "MeshInstance", "CoordInfo", "TransformInfo", "CoordTargets", "TableInfo",
+           "TransformOp", "load_model", "default_model_path", "explicit_fapu", "parse_fapu_option"]
+
+
+def default_model_path() -> Path:
+    """Path of the embedded default face model; ValidationError if this build has none."""
+    from importlib import resources
+
+    try:
+        base = resources.files("mpeg4fa._models")
+    except ModuleNotFoundError:
+        base = None
+    candidates = []
+    if base is not None:
+        candidates += [base.joinpath(n) for n in ("default_face.wrl.gz", "default_face.wrl")]
+    # a source checkout: the top-level models/ folder is what the wheel ships as mpeg4fa._models
+    src_models = Path(__file__).resolve().parents[2] / "models"
+    candidates += [src_models / n for n in ("default_face.wrl.gz", "default_face.wrl")]
+    for p in candidates:
+        if p.is_file():
+            return Path(str(p))
+    raise ValidationError("this build has no embedded default face model (mpeg4fa/_models/default_face.wrl"
+                          "[.gz]; `make model` generates it); pass a scene with --model")
+
+
+def load_model(path: str | Path | None = None, *, face: str | None = None,
+               fapu: Mapping[str, float] | None = None, displacement_order: str = "vertex",
+               fit: str = "ignore", scene_format: str = "auto", strict_bifs: bool = False) -> FaceModel:
+    """Load a scene file (VRML97 / BT, D9) and build its :class:`FaceModel`; ``None`` = the default model."""
+    from .. import scene as _scene
+
+    p = default_model_path() if path is None else Path(path)
+    sc = _scene.load(p, format=scene_format, strict_bifs=strict_bifs)
+    return FaceModel.from_scene(sc, face=face, fapu=fapu, displacement_order=displacement_order, fit=fit)

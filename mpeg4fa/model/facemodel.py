@@ -1,0 +1,497 @@
+"""``FaceModel``: a Face node's meshes, Transforms, feature points, FAPU and compiled FaceDefTables.
+
+Built once from a :class:`~mpeg4fa.scene.nodes.Scene` (``FaceModel.from_scene``) and decoded many times
+(``mpeg4fa.decode``, ``FaceModel.deform``).  Decisions implemented here: D1 (FAPU), D2 (FaceDefMesh layout),
+D4 (FaceDefTransform targets), D5 (table keys), D8 (FIT), D9 (scene graph, output frame), D12 (feature
+points), D13 (several tables per key).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .. import spec
+from ..errors import Diagnostic, ValidationError
+from ..scene.nodes import Node, Scene
+from . import fapu as _fapu
+from . import tables as _tab
+from ._geometry import axis_angle_to_quat, compose, trs_affine
+
+GROUPING = {"Group", "Transform", "Anchor", "Billboard", "Collision"}
+
+
+@dataclass(eq=False)
+class TransformInfo:
+    """One Transform node *instance* of the faceSceneGraph (a USE'd Transform appears once per place).
+
+    parent: index of the enclosing Transform instance (−1: the Face frame).  Neutral fields: translation
+    (3,), rotation (4,) axis-angle, scale (3,), center (3,), scale_orientation (4,).
+    """
+
+    name: str
+    node: Node
+    parent: int
+    translation: np.ndarray
+    rotation: np.ndarray
+    scale: np.ndarray
+    center: np.ndarray
+    scale_orientation: np.ndarray
+
+    @property
+    def rotation_quat(self) -> np.ndarray:
+        return axis_angle_to_quat(self.rotation[:3], float(self.rotation[3]))
+
+    def affine(self) -> tuple[np.ndarray, np.ndarray]:
+        """Neutral (3, 3) linear part and (3,) offset of T·C·R·SR·S·SR⁻¹·C⁻¹."""
+        return trs_affine(self.translation, self.rotation_quat, self.scale, self.center, self.scale_orientation)
+
+
+@dataclass(eq=False)
+class CoordInfo:
+    """One Coordinate node (shared by the IndexedFaceSets that USE it): neutral (N, 3) float64 local points."""
+
+    node: Node
+    neutral: np.ndarray
+
+
+@dataclass(eq=False)
+class MeshInstance:
+    """One IndexedFaceSet instance in depth-first document order (D9).
+
+    chain: Transform instance indices from the outermost to the innermost enclosing Transform.
+    faces: (F, 3) int32 fan-triangulated polygons.  coord: index into ``FaceModel.coords``.
+    """
+
+    name: str
+    node: Node
+    shape: Node | None
+    coord: int
+    chain: tuple[int, ...]
+    faces: np.ndarray
+    color: np.ndarray | None = None
+    vertex_colors: np.ndarray | None = None
+    texcoords: np.ndarray | None = None
+    #: (N, 3) float64 neutral points in the IndexedFaceSet's local frame (the Coordinate's, shared)
+    neutral: np.ndarray | None = None
+
+    @property
+    def transform(self) -> int:
+        return self.chain[-1] if self.chain else -1
+
+
+def _vec(node: Node, name: str, default: tuple[float, ...]) -> np.ndarray:
+    v = node.fields.get(name)
+    if v is None:
+        return np.asarray(default, dtype=np.float64)
+    a = np.asarray(v, dtype=np.float64).copy()
+    if not np.all(np.isfinite(a)):
+        pos = node.where(name)
+        raise ValidationError(f"{node.type}.{name} holds a non-finite number (D10)",
+                              pos.source if pos else None, pos.line if pos else None, pos.col if pos else None)
+    return a
+
+
+def _pos_err(node: Node, name: str, msg: str, source: str) -> ValidationError:
+    pos = node.where(name)
+    if pos is None:
+        return ValidationError(msg, source)
+    return ValidationError(msg, pos.source, pos.line, pos.col)
+
+
+def triangulate(node: Node, n_points: int, source: str) -> tuple[np.ndarray, int]:
+    """(F, 3) int32 fan triangles of an IndexedFaceSet's coordIndex (ccw FALSE flips them to ccw), and the
+    number of polygons with fewer than 3 vertices that give no triangle."""
+    ci = np.asarray(node.fields.get("coordIndex", np.zeros(0, np.int64)), dtype=np.int64).ravel()
+    bad = np.nonzero((ci < -1) | (ci >= n_points))[0]
+    if bad.size:
+        i = int(bad[0])
+        raise _pos_err(node, "coordIndex", f"coordIndex item {i + 1} = {int(ci[i])} is outside "
+                       f"0..{n_points - 1}", source)
+    tris: list[np.ndarray] = []
+    degenerate = 0
+    ends = np.nonzero(ci == -1)[0].tolist()
+    start = 0
+    for end in ends + [ci.shape[0]]:
+        poly = ci[start:end]
+        start = end + 1
+        if poly.shape[0] == 0:
+            continue
+        if poly.shape[0] < 3:
+            degenerate += 1
+            continue
+        m = poly.shape[0] - 2
+        t = np.empty((m, 3), np.int64)
+        t[:, 0] = poly[0]
+        t[:, 1] = poly[1:-1]
+        t[:, 2] = poly[2:]
+        tris.append(t)
+    faces = np.concatenate(tris).astype(np.int32) if tris else np.zeros((0, 3), np.int32)
+    if node.fields.get("ccw", True) is False:
+        faces = faces[:, ::-1].copy()
+    return faces, degenerate
+
+
+def _per_vertex(values: np.ndarray, index: np.ndarray, coord_index: np.ndarray, n: int) -> np.ndarray | None:
+    """Per-vertex attribute from a per-corner index (texCoordIndex/colorIndex), or None if a vertex has two
+    different values (per-corner data the exact form cannot carry)."""
+    if index.size == 0:
+        return values[:n].astype(np.float32) if values.shape[0] >= n else None
+    if index.shape != coord_index.shape:
+        return None
+    mask = coord_index >= 0
+    if np.any((index[mask] < 0) | (index[mask] >= values.shape[0])):
+        return None
+    v_idx = np.full(n, -1, np.int64)
+    ci, ti = coord_index[mask], index[mask]
+    v_idx[ci] = ti
+    if not np.array_equal(v_idx[ci], ti) and not np.allclose(values[v_idx[ci]], values[ti]):
+        return None
+    out = np.zeros((n, values.shape[1]), np.float32)
+    used = v_idx >= 0
+    out[used] = values[v_idx[used]]
+    return out
+
+
+def _find_face(scene: Scene, face: str | None) -> Node:
+    if face is not None:
+        node = scene.defs.get(face)
+        if node is None or node.type != "Face":
+            faces = [n.def_name for n in scene.find("Face") if n.def_name]
+            raise ValidationError(f"no Face node DEF'd as {face!r} (D9; DEF'd Face nodes: "
+                                  f"{', '.join(faces) or 'none'})", scene.source)
+        return node
+    for n in scene.walk():
+        if n.type == "Face":
+            return n
+    raise ValidationError("the scene has no Face node (D9)", scene.source)
+
+
+@dataclass(eq=False)
+class FaceModel:
+    """A decodable face (see the module docstring).
+
+    Attributes:
+        meshes: IndexedFaceSet instances (depth-first document order, D9).
+        coords: distinct Coordinate nodes of those instances (first-visit order).
+        transforms: Transform instances of the faceSceneGraph (depth-first order; parent links).
+        tables: FaceDefTables (document order) as :class:`~mpeg4fa.model.tables.TableInfo`.
+        targets: per coord, its compiled morph targets (:class:`~mpeg4fa.model.tables.CoordTargets`).
+        ops: FaceDefTransform entries as :class:`~mpeg4fa.model.tables.TransformOp` (one per channel).
+        feature_points: (84, 3) float64 Face-frame feature points, NaN rows where missing (D12).
+        fp_present: (84,) bool.  fapu: the five raw distances (D1), NaN where not computable.
+        fapu_errors: FAPU name → the D1 error raised when a table needs that FAPU.
+        warnings: diagnostics found while building (D5 never-selected tables, D8 FIT, degenerate polygons).
+        skipped: human-readable notes on what the model cannot animate (meshes without coord, ...).
+    """
+
+    source: str
+    face: Node
+    fdp: Node | None
+    meshes: list[MeshInstance]
+    coords: list[CoordInfo]
+    transforms: list[TransformInfo]
+    tables: list[_tab.TableInfo]
+    targets: list[_tab.CoordTargets]
+    ops: list[_tab.TransformOp]
+    feature_points: np.ndarray
+    fp_present: np.ndarray
+    fapu: dict[str, float]
+    fapu_errors: dict[str, ValidationError] = field(default_factory=dict)
+    fapu_explicit: bool = False
+    warnings: list[Diagnostic] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    fap_node: Node | None = None
+    scene: Scene | None = None
+    options: dict[str, Any] = field(default_factory=dict)
+    _cache: dict[Any, Any] = field(default_factory=dict, repr=False)
+
+    # ------------------------------------------------------------------ building
+    @classmethod
+    def from_scene(cls, scene: Scene, *, face: str | None = None, fapu: Mapping[str, float] | None = None,
+                   displacement_order: str = "vertex", fit: str = "ignore") -> FaceModel:
+        """Build the model of ``scene``'s Face (the first, or the one DEF'd ``face``; D9).
+
+        ``fapu``: explicit raw FAPU distances (D1); ``displacement_order``: "vertex" | "interval" (D2);
+        ``fit``: "ignore" (warn, D8) | "error".  Raises :class:`ValidationError` with positions for tables
+        that break D2/D4/D5/D10.
+        """
+        if displacement_order not in ("vertex", "interval"):
+            raise ValidationError(f"displacement_order must be 'vertex' or 'interval', not {displacement_order!r}"
+                                  " (D2)")
+        if fit not in ("ignore", "error"):
+            raise ValidationError(f"fit must be 'ignore' or 'error', not {fit!r} (D8; 'evaluate' is reserved)")
+        try:
+            from ..scene import expand_protos  # type: ignore[attr-defined]
+        except ImportError:
+            expand_protos = None
+        if expand_protos is not None and getattr(scene, "protos", None):
+            scene = expand_protos(scene)
+        src = scene.source
+        face_node = _find_face(scene, face)
+        warnings: list[Diagnostic] = list(getattr(scene, "diagnostics", []) or [])
+        fit_node = face_node.fields.get("fit")
+        if fit_node is not None:
+            pos = face_node.where("fit")
+            msg = "FIT is parsed but ignored (evaluation rule not confirmed; DECISIONS.md D8)"
+            if fit == "error":
+                raise _pos_err(face_node, "fit", "the Face has a FIT, which mpeg4fa does not evaluate "
+                               "(fit='error'; DECISIONS.md D8)", src)
+            warnings.append(Diagnostic(msg, pos.source if pos else src, pos.line if pos else None,
+                                       pos.col if pos else None, code="D8"))
+        fdp = face_node.fields.get("fdp")
+        pts, present, fpc = _fapu.feature_points_from_fdp(fdp, src)
+        if fapu is not None:
+            fapu_vals, fapu_errs, explicit = _fapu.explicit_fapu(fapu), {}, True
+        else:
+            fapu_vals, fapu_errs = _fapu.fapu_from_points(pts, present, fpc, src)
+            explicit = False
+        model = cls(source=src, face=face_node, fdp=fdp, meshes=[], coords=[], transforms=[], tables=[],
+                    targets=[], ops=[], feature_points=pts, fp_present=present, fapu=fapu_vals,
+                    fapu_errors=fapu_errs, fapu_explicit=explicit, warnings=warnings,
+                    fap_node=face_node.fields.get("fap"), scene=scene,
+                    options={"face": face, "displacement_order": displacement_order, "fit": fit})
+        if fdp is not None:
+            model._walk_graph(list(fdp.fields.get("faceSceneGraph", [])))
+            model._compile_tables(list(fdp.fields.get("faceDefTables", [])), displacement_order)
+        else:
+            model.skipped.append("the Face has no FDP: nothing to decode")
+        return model
+
+    def _walk_graph(self, roots: list[Node]) -> None:
+        coord_ids: dict[int, int] = {}
+        stack: list[tuple[Node, int, tuple[int, ...], Node | None]] = [(n, -1, (), None) for n in reversed(roots)]
+        mesh_k = 0
+        while stack:
+            node, parent, chain, shape = stack.pop()
+            if node is None:
+                continue
+            t = node.type
+            if t == "Transform":
+                k = len(self.transforms)
+                self.transforms.append(TransformInfo(
+                    name=node.def_name or f"transform{k}", node=node, parent=parent,
+                    translation=_vec(node, "translation", (0, 0, 0)), rotation=_vec(node, "rotation", (0, 0, 1, 0)),
+                    scale=_vec(node, "scale", (1, 1, 1)), center=_vec(node, "center", (0, 0, 0)),
+                    scale_orientation=_vec(node, "scaleOrientation", (0, 0, 1, 0))))
+                parent, chain = k, chain + (k,)
+            if t in GROUPING:
+                kids = node.fields.get("children", [])
+            elif t == "LOD":
+                lv = node.fields.get("level", [])
+                kids = lv[:1]
+            elif t == "Switch":
+                w = int(node.fields.get("whichChoice", -1))
+                ch = node.fields.get("choice", [])
+                kids = [ch[w]] if 0 <= w < len(ch) else []
+            elif t == "Shape":
+                g = node.fields.get("geometry")
+                if g is not None:
+                    stack.append((g, parent, chain, node))
+                continue
+            elif t == "IndexedFaceSet":
+                self._add_mesh(node, shape, chain, coord_ids, mesh_k)
+                mesh_k += 1
+                continue
+            else:
+                continue
+            for kid in reversed(list(kids)):
+                if isinstance(kid, Node):
+                    stack.append((kid, parent, chain, None))
+
+    def _add_mesh(self, ifs: Node, shape: Node | None, chain: tuple[int, ...], coord_ids: dict[int, int],
+                  k: int) -> None:
+        name = ifs.def_name or (shape.def_name if shape is not None else None) or f"mesh{k}"
+        coord = ifs.fields.get("coord")
+        if coord is None:
+            self.skipped.append(f"IndexedFaceSet {name} has no coord: not output")
+            return
+        if id(coord) not in coord_ids:
+            pts = np.asarray(coord.fields.get("point", np.zeros((0, 3))), dtype=np.float64).reshape(-1, 3)
+            if not np.all(np.isfinite(pts)):
+                raise _pos_err(coord, "point", "Coordinate.point holds a non-finite number (D10)", self.source)
+            coord_ids[id(coord)] = len(self.coords)
+            self.coords.append(CoordInfo(coord, pts))
+        ci = coord_ids[id(coord)]
+        n = self.coords[ci].neutral.shape[0]
+        faces, degenerate = triangulate(ifs, n, self.source)
+        if degenerate:
+            pos = ifs.where("coordIndex")
+            self.warnings.append(Diagnostic(
+                f"IndexedFaceSet {name}: {degenerate} polygon(s) with fewer than 3 vertices give no triangle",
+                pos.source if pos else self.source, pos.line if pos else None, pos.col if pos else None))
+        color = None
+        if shape is not None:
+            app = shape.fields.get("appearance")
+            mat = app.fields.get("material") if app is not None else None
+            if mat is not None:
+                color = _vec(mat, "diffuseColor", (0.8, 0.8, 0.8))
+        cidx = np.asarray(ifs.fields.get("coordIndex", np.zeros(0, np.int64)), dtype=np.int64).ravel()
+        tex = None
+        tc = ifs.fields.get("texCoord")
+        if tc is not None:
+            tcp = np.asarray(tc.fields.get("point", np.zeros((0, 2))), dtype=np.float64).reshape(-1, 2)
+            tci = np.asarray(ifs.fields.get("texCoordIndex", np.zeros(0, np.int64)), dtype=np.int64).ravel()
+            tex = _per_vertex(tcp, tci, cidx, n)
+            if tex is None:
+                self.skipped.append(f"IndexedFaceSet {name}: per-corner texture coordinates are not passed on")
+        vcol = None
+        col = ifs.fields.get("color")
+        if col is not None and ifs.fields.get("colorPerVertex", True) is not False:
+            cc = np.asarray(col.fields.get("color", np.zeros((0, 3))), dtype=np.float64).reshape(-1, 3)
+            cci = np.asarray(ifs.fields.get("colorIndex", np.zeros(0, np.int64)), dtype=np.int64).ravel()
+            vcol = _per_vertex(cc, cci, cidx, n)
+        self.meshes.append(MeshInstance(name, ifs, shape, ci, chain, faces, color, vcol, tex,
+                                        self.coords[ci].neutral))
+
+    def _compile_tables(self, tables: list[Node], order: str) -> None:
+        src = self.source
+        ifs_coord = {id(m.node): m.coord for m in self.meshes}
+        transform_nodes = {id(t.node) for t in self.transforms}
+        self.targets = [_tab.CoordTargets() for _ in self.coords]
+        entry_id = 0
+        for ti, tnode in enumerate(tables):
+            if tnode is None:
+                continue
+            if tnode.type != "FaceDefTables":
+                raise _pos_err(tnode, "fapID", f"faceDefTables holds a {tnode.type} node, not FaceDefTables", src)
+            fap_id, select = _tab.check_table_key(tnode, src, self.warnings)
+            channels = _tab.table_channels(fap_id, select)
+            info = _tab.TableInfo(len(self.tables), fap_id, select if fap_id in (1, 2) else 0, tnode, channels)
+            self.tables.append(info)
+            label = _tab.table_label(fap_id, info.select)
+            for mi, fdm in enumerate(tnode.fields.get("faceDefMesh", [])):
+                target = fdm.fields.get("faceSceneGraphNode")
+                if target is None or target.type != "IndexedFaceSet":
+                    what = "NULL" if target is None else f"a {target.type}"
+                    raise _pos_err(fdm, "faceSceneGraphNode", f"FaceDefMesh.faceSceneGraphNode is {what}; it must "
+                                   "be an IndexedFaceSet (D2)", src)
+                if target.fields.get("coord") is None:
+                    raise _pos_err(fdm, "faceSceneGraphNode", "FaceDefMesh.faceSceneGraphNode is an "
+                                   "IndexedFaceSet without coord (D2)", src)
+                if id(target) not in ifs_coord:
+                    raise _pos_err(fdm, "faceSceneGraphNode", "FaceDefMesh.faceSceneGraphNode is not reachable "
+                                   "from fdp.faceSceneGraph (D2, D9)", src)
+                c = ifs_coord[id(target)]
+                b, ci, dk = _tab.compile_mesh_entry(fdm, self.coords[c].neutral.shape[0], order, src)
+                info.n_mesh += 1
+                if not channels or ci.shape[0] == 0:
+                    entry_id += 1
+                    continue
+                ct = self.targets[c]
+                n_int = b.shape[0] - 1
+                for j in range(n_int):
+                    ct.table.append(info.index)
+                    ct.entry.append(entry_id)
+                    ct.interval.append(j)
+                    ct.fap_id.append(fap_id)
+                    ct.select.append(info.select)
+                    ct.lo.append(float(b[j]))
+                    ct.hi.append(float(b[j + 1]))
+                    ct.first.append(j == 0)
+                    ct.last.append(j == n_int - 1)
+                    ct.channels.append((channels[0], channels[1] if len(channels) > 1 else -1))
+                    ct.indices.append(ci)
+                    ct.disp.append(dk[:, j, :])
+                    ct.names.append(f"{label}_m{mi}_i{j}")
+                entry_id += 1
+            for ei, fdt in enumerate(tnode.fields.get("faceDefTransform", [])):
+                target = fdt.fields.get("faceSceneGraphNode")
+                if target is None or target.type != "Transform":
+                    what = "NULL" if target is None else f"a {target.type}"
+                    raise _pos_err(fdt, "faceSceneGraphNode", f"FaceDefTransform.faceSceneGraphNode is {what}; it "
+                                   "must be a Transform (D4)", src)
+                if id(target) not in transform_nodes:
+                    raise _pos_err(fdt, "faceSceneGraphNode", "FaceDefTransform.faceSceneGraphNode is not "
+                                   "reachable from fdp.faceSceneGraph (D4, D9)", src)
+                kind, axis, angle, vec = _tab.compile_transform_entry(fdt, src)
+                info.n_transform += 1
+                for slot, ch in enumerate(channels):
+                    self.ops.append(_tab.TransformOp(target, info.index, ei, fap_id, info.select, slot, ch, kind,
+                                                     axis, angle, vec))
+        for ct in self.targets:
+            ct.freeze()
+        self.ops.sort(key=lambda op: op.order_key)
+        self._duplicate_warnings()
+
+    def _duplicate_warnings(self) -> None:
+        """D13: tables with the same key all apply; say so once per key, at the last of them."""
+        by_key: dict[tuple[int, int], list[_tab.TableInfo]] = {}
+        for t in self.tables:
+            if t.selected:
+                by_key.setdefault((t.fap_id, t.select), []).append(t)
+        for (f, sel), ts in by_key.items():
+            if len(ts) < 2:
+                continue
+            if f == 1:
+                what = f"viseme {sel} ({spec.viseme(sel).label})"
+            elif f == 2:
+                what = f"expression {sel} ({spec.expression(sel).name})"
+            else:
+                what = f"FAP {f} ({spec.FAP_NAMES[f]})"
+            lines = [t.node.pos.line for t in ts if t.node.pos is not None]
+            where = f" (lines {', '.join(map(str, lines))})" if len(lines) == len(ts) else ""
+            pos = ts[-1].node.pos
+            self.warnings.append(Diagnostic(
+                f"{what} has {len(ts)} FaceDefTables{where}; their effects add", pos.source if pos else self.source,
+                pos.line if pos else None, pos.col if pos else None, code="D13"))
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def name(self) -> str:
+        """The scene file's base name, for messages (D11: "... has no FaceDefTables in face.wrl")."""
+        return os.path.basename(self.source) or self.source
+
+    @property
+    def fap_units(self) -> np.ndarray:
+        """(69,) float64 FAPU_f per FAP number (D1): /1024 lengths, AU, 1 for FAP 1/2; NaN where the FAPU
+        distance is not available (see ``fapu_errors``)."""
+        vals = {k: (v if k not in self.fapu_errors else math.nan) for k, v in self.fapu.items()}
+        return spec.fap_unit_values(vals)
+
+    def has_table(self, fap_id: int, select: int = 0) -> bool:
+        """Whether a selectable table with this key exists (select only matters for FAP 1/2, D5)."""
+        for t in self.tables:
+            if t.fap_id == fap_id and t.selected and (fap_id > 2 or t.select == select):
+                return True
+        return False
+
+    def table_keys(self) -> set[tuple[int, int]]:
+        """Keys (fap_id, select; select 0 for low-level) of all selectable tables."""
+        return {(t.fap_id, t.select) for t in self.tables if t.selected}
+
+    def instance_affine(self, mesh: MeshInstance) -> tuple[np.ndarray, np.ndarray]:
+        """Neutral Face-frame affine (3, 3), (3,) of a mesh instance's Transform chain (D9)."""
+        lin, off = np.eye(3), np.zeros(3)
+        for k in mesh.chain:  # outermost first
+            lin, off = compose((lin, off), self.transforms[k].affine())
+        return lin, off
+
+    def neutral_points(self) -> list[np.ndarray]:
+        """Per mesh instance, (N, 3) float64 neutral points in the Face frame (D9)."""
+        out = []
+        for m in self.meshes:
+            lin, off = self.instance_affine(m)
+            out.append(self.coords[m.coord].neutral @ lin.T + off)
+        return out
+
+    def deform(self, fap_values: Any = None, **options: Any) -> list[np.ndarray]:
+        """One frame (D3–D5, D9): per mesh instance (N, 3) float32 Face-frame points.
+
+        ``fap_values``: a mapping {fap_id: P} for FAPs 3..68, plus optional keys ``"viseme"`` (v1, v2, b[,
+        def]) and ``"expression"`` (e1, i1, e2, i2[, init, def]); or a one-frame FapStream.  ``options`` are
+        those of :func:`mpeg4fa.decode` that apply to one frame (beyond, table_units, transform_units,
+        highlevel_amplitude).
+        """
+        from ..animate.decoder import deform_frame
+
+        return deform_frame(self, fap_values, **options)
+
+    def __repr__(self) -> str:
+        return (f"<FaceModel {self.name}: {len(self.meshes)} meshes, {len(self.transforms)} transforms, "
+                f"{len(self.tables)} tables>")
