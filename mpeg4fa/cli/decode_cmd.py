@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import click
 
-from ._common import progress
+from ._common import echo_json, json_option, progress
+from .export_cmd import export_options, export_animation, format_summary
 
 
 def _mirror(value: str) -> bool | str:
@@ -70,14 +73,14 @@ def _token_columns(diags, stream_path) -> None:
 @click.option("--chunk", type=click.IntRange(1), default=1024, show_default=True,
               help="Frames decoded per chunk (memory does not grow with the stream).")
 @click.option("--no-exact", is_flag=True, help="Skip the morph-target form (npz only needs baked points).")
-@click.option("--bake", is_flag=True,
-              help="glTF: per-frame morph targets instead of the exact tables (exporter option).")
-@click.option("--audio", type=click.Path(dir_okay=False), default=None, help="glb/gltf/usd: WAV file to reference.")
+@export_options(with_format=False)
+@json_option
 @click.option("--progress/--no-progress", "show_progress", default=True, help="Progress bar on stderr.")
 @click.option("-q", "--quiet", is_flag=True, help="Do not print warnings.")
 def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, transform_units, highlevel_amplitude,
            mirror, fapu, face, fit, range_check, v20_divisor, strict_bifs, displacement_order, scene_format,
-           lenient, chunk, no_exact, bake, audio, show_progress, quiet):
+           lenient, chunk, no_exact, bake, max_targets, usd_skel, audio, meters_per_unit, as_json, show_progress,
+           quiet):
     """Decode STREAM (.fap) on a face model and write meshes per frame (NPZ layout: docs/decoder.md).
 
     Without STREAM, the scene's FAP node is decoded as one frame (D17).
@@ -118,15 +121,16 @@ def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, trans
                 diags.extend(piece.warnings)
                 yield piece
 
-        write(progress(chunks(), n_chunks, "decode", enabled=show_progress), output, format=fmt_entry.name,
-              bake=bake, audio=audio)
+        files = write(progress(chunks(), n_chunks, "decode", enabled=show_progress), output,
+                      format=fmt_entry.name)
+        rows = [{"path": str(p), "bytes": Path(p).stat().st_size} for p in files or [output]]
+        summary = {"format": "npz", "files": rows, "bytes": sum(r["bytes"] for r in rows)}
     else:
         anim = decode_all(model, fap_stream, **opts)
         diags.extend(anim.warnings)
-        extra = {k: v for k, v in (("bake", bake), ("audio", audio)) if v}
-        if fmt_entry.name in ("glb", "gltf"):
-            extra["diagnostics"] = diags
-        write(anim, output, format=fmt_entry.name, **extra)
+        summary = export_animation(anim, Path(output), format_=fmt_entry.name, bake=bake, max_targets=max_targets,
+                                   usd_skel=usd_skel, audio=audio, meters_per_unit=meters_per_unit,
+                                   show_progress=show_progress, diagnostics=diags)
     if not quiet:
         _token_columns(diags, stream)
         seen = set()
@@ -135,3 +139,9 @@ def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, trans
             if text not in seen:
                 seen.add(text)
                 click.echo(text, err=True)
+    if as_json:
+        echo_json({**summary, "frames": None if fap_stream is None and stream is not None else
+                   (fap_stream.n_frames if fap_stream is not None else 1),
+                   "warnings": [str(d) for d in diags]})
+    elif not quiet:
+        click.echo(format_summary(summary), err=True)
