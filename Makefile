@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 SOURCES := $(shell find mpeg4fa models facedefs -type f \( -name "*.py" -o -name "*.csv" -o -name "*.toml" -o -name "*.wrl" -o -name "*.gz" -o -name "*.json" \) 2>/dev/null) pyproject.toml setup.py
 DEMO_OUT ?= demo_out
 
-.PHONY: install test demo bench model conformance-regen fuzz clean
+.PHONY: install test demo bench model conformance-regen fuzz readme clean
 
 install: $(STAMP)
 
@@ -39,6 +39,9 @@ fuzz: $(STAMP)
 
 conformance-regen: $(STAMP)
 	$(PY) conformance/regen.py
+
+readme:
+	$(PYTHON) docs/assemble_readme.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info $(DEMO_OUT)

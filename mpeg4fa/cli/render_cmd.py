@@ -1,0 +1,162 @@
+"""``mpeg4fa render`` (PNG / MP4 of a FAP stream, side-by-side comparison) and ``mpeg4fa sheet`` (the FAP
+contact sheet).  Headless: pyvista/VTK off-screen on EGL (OSMesa fallback); no display needed."""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from pathlib import Path
+
+import click
+
+from ._common import console, echo_json, json_option
+
+VIEW_CHOICES = ("front", "three-quarter", "profile")
+
+
+@contextlib.contextmanager
+def _progress_bar(enabled: bool, description: str):
+    """Yield a ``progress(done, total)`` callback drawing a rich bar on stderr (None when disabled)."""
+    if not enabled or not sys.stderr.isatty():
+        yield None
+        return
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                  console=console(stderr=True), transient=True) as bar:
+        task = bar.add_task(description, total=None)
+        yield lambda done, total: bar.update(task, completed=done, total=total)
+
+
+def _decode(stream_path: str, model):
+    import mpeg4fa
+
+    st = mpeg4fa.read_fap(stream_path)
+    return st, mpeg4fa.decode(model, st, exact=False)  # the renderer needs the baked points only
+
+
+def _frame_index(anim, number: int) -> int:
+    """Index of the frame shown at frame number ``number`` (the last decoded frame numbered ≤ it, D6)."""
+    import numpy as np
+
+    fn = anim.frame_numbers
+    if number < fn[0] or number > fn[-1]:
+        raise click.BadParameter(f"frame {number} is outside the stream's frames {fn[0]}..{fn[-1]}",
+                                 param_hint="--frame")
+    return int(np.searchsorted(fn, number, side="right") - 1)
+
+
+@click.command()
+@click.argument("stream", type=click.Path(exists=True, dir_okay=False))
+@click.option("-m", "--model", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="Face model scene (.wrl/.wrl.gz/.bt); default: the embedded default face.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="out.mp4 (H.264 video) or frame.png (one frame).")
+@click.option("--audio", type=click.Path(exists=True, dir_okay=False),
+              help="Sound file muxed into the MP4 from t = 0, padded/cut to the stream's duration.")
+@click.option("--size", type=click.IntRange(16, 4096), default=512, show_default=True,
+              help="Image height and width per face, pixels (even for MP4).")
+@click.option("--view", type=click.Choice(VIEW_CHOICES), default="front", show_default=True)
+@click.option("--fps", type=click.FloatRange(0, 1000, min_open=True), default=None,
+              help="Video frame rate (default: the stream's).")
+@click.option("--frame", "frame_number", type=int, default=None,
+              help="For a PNG: the frame number to render (default: the first).")
+@click.option("--compare", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="A second .fap stream rendered beside STREAM (same model), each labelled.")
+@click.option("--label", "labels", multiple=True, help="Labels of the compared streams (default: file names).")
+@click.option("--overlay", is_flag=True, help="Draw the 84 feature points and the frame's FAP values.")
+@click.option("--aa/--no-aa", default=None, help="Anti-aliasing (default: on for PNG, off for MP4).")
+@click.option("--no-progress", is_flag=True, help="No progress bar.")
+@json_option
+def render(stream: str, model: str | None, output: str, audio: str | None, size: int, view: str,
+           fps: float | None, frame_number: int | None, compare: str | None, labels: tuple[str, ...],
+           overlay: bool, aa: bool | None, no_progress: bool, as_json: bool) -> None:
+    """Render a FAP STREAM on a face model to an MP4 video or a PNG frame (headless)."""
+    out = Path(output)
+    kind = out.suffix.lower()
+    if kind not in (".mp4", ".png"):
+        raise click.BadParameter(f"{output}: expected a .mp4 or .png file name", param_hint="-o/--output")
+    if kind == ".mp4" and size % 2:
+        raise click.BadParameter(f"{size} is odd: H.264 needs an even size", param_hint="--size")
+    if kind == ".png" and audio:
+        raise click.BadParameter("--audio needs an .mp4 output", param_hint="--audio")
+    if kind == ".mp4" and frame_number is not None:
+        raise click.BadParameter("--frame needs a .png output", param_hint="--frame")
+    import mpeg4fa
+    from ..render import check_gl
+    from ..render.video import probe_media, render_compare, render_png, render_video
+
+    check_gl()
+    face = mpeg4fa.load_model(model)
+    st, anim = _decode(stream, face)
+    use_aa = (kind == ".png") if aa is None else aa
+    result: dict = {"output": str(out)}
+    with _progress_bar(not no_progress and kind == ".mp4", "rendering") as bar:
+        if compare is not None:
+            st2, anim2 = _decode(compare, face)
+            names = list(labels) if labels else [Path(stream).name, Path(compare).name]
+            if len(names) != 2:
+                raise click.BadParameter(f"{len(names)} labels for 2 streams", param_hint="--label")
+            idx = _frame_index(anim, frame_number) if frame_number is not None else None
+            n = render_compare([anim, anim2], names, out, frame=idx, audio=audio, size=size, view=view, fps=fps,
+                               progress=bar, aa=use_aa, overlay=overlay, streams=[st, st2])
+        elif kind == ".png":
+            idx = _frame_index(anim, frame_number) if frame_number is not None else 0
+            render_png(anim, out, idx, size=size, view=view, aa=use_aa, overlay=overlay, stream=st)
+            n = 1
+            result["frame_number"] = int(anim.frame_numbers[idx])
+        else:
+            n = render_video(anim, out, audio=audio, size=size, view=view, fps=fps, progress=bar, aa=use_aa,
+                             overlay=overlay, stream=st)
+    result["frames"] = n
+    if kind == ".mp4":
+        info = probe_media(out)
+        result.update(width=info["width"], height=info["height"], fps=info["fps"],
+                      duration=info["video_duration"], audio_duration=info["audio_duration"])
+    for w in anim.warnings:
+        click.echo(str(w), err=True)
+    if as_json:
+        echo_json(result)
+    elif kind == ".mp4":
+        extra = f", audio {result['audio_duration']:.2f} s" if result.get("audio_duration") else ""
+        click.echo(f"wrote {out}: {n} frames {result['width']}x{result['height']} at {result['fps']:g} fps, "
+                   f"{result['duration']:.2f} s{extra}")
+    else:
+        click.echo(f"wrote {out}")
+
+
+@click.command()
+@click.argument("model", required=False, type=click.Path(exists=True, dir_okay=False))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="sheet.png")
+@click.option("--high-level", is_flag=True, help="Add visemes 1..14 and expressions 1..6.")
+@click.option("--cell", type=click.IntRange(32, 1024), default=160, show_default=True,
+              help="Size of one face image, pixels.")
+@click.option("--columns", type=click.IntRange(1, 20), default=4, show_default=True,
+              help="FAP blocks (negative, neutral, positive) per row.")
+@click.option("--whole-face", is_flag=True, help="Show the whole face in every cell (no region crop).")
+@click.option("--fraction", type=click.FloatRange(0, 1, min_open=True), default=0.5, show_default=True,
+              help="Extreme = this fraction of the documented range (capped, see docs/render.md).")
+@click.option("--fap", "faps", multiple=True, type=click.IntRange(3, 68), help="Only these FAPs (repeatable).")
+@click.option("--view", type=click.Choice(VIEW_CHOICES), default="front", show_default=True)
+@json_option
+def sheet(model: str | None, output: str, high_level: bool, cell: int, columns: int, whole_face: bool,
+          fraction: float, faps: tuple[int, ...], view: str, as_json: bool) -> None:
+    """Contact sheet of every FAP at its extremes beside the neutral face of MODEL (default: the default
+    face), labelled with FAP number and name."""
+    if Path(output).suffix.lower() != ".png":
+        raise click.BadParameter(f"{output}: expected a .png file name", param_hint="-o/--output")
+    import mpeg4fa
+    from ..render import check_gl
+    from ..render.sheet import contact_sheet
+
+    check_gl()
+    face = mpeg4fa.load_model(model)
+    info = contact_sheet(face, output, high_level=high_level, cell=cell, columns=columns, crop=not whole_face,
+                         fraction=fraction, view=view, faps=list(faps) or None)
+    if as_json:
+        echo_json({"output": output, **info})
+        return
+    w, h = info["size"]
+    click.echo(f"wrote {output}: {info['entries']} entries, {w}x{h}")
+    if info["missing_tables"]:
+        click.echo(f"no table for: {', '.join(info['missing_tables'])}", err=True)
