@@ -100,15 +100,10 @@ class CaseResult:
 # ----------------------------------------------------------------------------------------------- loading
 
 def default_root() -> Path:
-    """The installed suite (package ``mpeg4fa._conformance``), else ``conformance/`` of a source checkout."""
-    here = Path(__file__).resolve().parent.parent / "conformance" / "cases"
-    if here.is_dir():
-        return here
-    try:
-        import importlib.resources as ir
-        return Path(str(ir.files("mpeg4fa._conformance") / "cases"))
-    except (ModuleNotFoundError, TypeError):  # pragma: no cover
-        return here
+    """The suite's cases: the installed package ``mpeg4fa._conformance``, or ``conformance/`` of a checkout."""
+    from ._data import data_dir
+
+    return Path(str(data_dir("conformance").joinpath("cases")))
 
 
 def load_case(path: Path) -> ConformanceCase:

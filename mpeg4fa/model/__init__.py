@@ -19,19 +19,10 @@ __all__ = ["FaceModel", "MeshInstance", "CoordInfo", "TransformInfo", "CoordTarg
 
 def default_model_path() -> Path:
     """Path of the embedded default face model; ValidationError if this build has none."""
-    from importlib import resources
+    from .._data import data_dir
 
-    try:
-        base = resources.files("mpeg4fa._models")
-    except ModuleNotFoundError:
-        base = None
-    candidates = []
-    if base is not None:
-        candidates += [base.joinpath(n) for n in ("default_face.wrl.gz", "default_face.wrl")]
-    # a source checkout: the top-level models/ folder is what the wheel ships as mpeg4fa._models
-    src_models = Path(__file__).resolve().parents[2] / "models"
-    candidates += [src_models / n for n in ("default_face.wrl.gz", "default_face.wrl")]
-    for p in candidates:
+    for name in ("default_face.wrl.gz", "default_face.wrl"):
+        p = data_dir("models").joinpath(name)
         if p.is_file():
             return Path(str(p))
     raise ValidationError("this build has no embedded default face model (mpeg4fa/_models/default_face.wrl"

@@ -253,14 +253,10 @@ def _finite(v: Any, where: str, source: str) -> float:
 
 
 def _facedefs_dir():
-    """The ``mpeg4fa._facedefs`` resources (falls back to the source checkout's ``facedefs/``)."""
-    import importlib.resources
+    """The ``facedefs/`` data folder (:func:`mpeg4fa._data.data_dir`)."""
+    from .._data import data_dir
 
-    try:
-        return importlib.resources.files("mpeg4fa._facedefs")
-    except ModuleNotFoundError:
-        # Source checkout (the tree shadows the installed wheel): facedefs/ beside the package.
-        return Path(__file__).resolve().parents[2] / "facedefs"
+    return data_dir("facedefs")
 
 
 def _merge(base: dict, over: dict) -> dict:

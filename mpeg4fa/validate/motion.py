@@ -178,6 +178,42 @@ def _check_mirrors(model, moved_at, probe, col, where) -> None:
                     f"{lb} mirror-wise: {np.round(da, 4).tolist()} vs {np.round(db, 4).tolist()}", where(b))
 
 
+def _sphere_fit(P: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """Least-squares sphere through points P (n, 3): centre, radius, RMS radial residual."""
+    A = np.hstack([2 * P, np.ones((len(P), 1))])
+    b = (P * P).sum(axis=1)
+    sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    c = sol[:3]
+    r = float(np.sqrt(max(sol[3] + c @ c, 0.0)))
+    res = float(np.sqrt(np.mean((np.linalg.norm(P - c, axis=1) - r) ** 2)))
+    return c, r, res
+
+
+def _eyeball(model, probe, yaw_fap: int, pupil: str):
+    """(centre, radius, mask of the eye's vertices) of the eyeball: the largest mesh under the Transform the
+    eyeball-yaw FAP (23 left, 24 right) rotates, or else the mesh nearest the pupil; it must be a sphere
+    (radial RMS residual under 5 %).  None when the model has no such part."""
+    targets = {id(op.node) for op in model.ops if op.fap_id == yaw_fap}
+    tr = {i for i, t in enumerate(model.transforms) if id(t.node) in targets}
+    cands = [k for k, m in enumerate(model.meshes) if tr & set(m.chain)]
+    if not cands and pupil in probe.lead:
+        v = probe.lead[pupil]
+        cands = [int(np.searchsorted(probe.offsets, v, side="right") - 1)]
+    if not cands:
+        return None
+    k = max(cands, key=lambda i: probe.sizes[i])
+    P = probe.neutral[probe.offsets[k]:probe.offsets[k + 1]]
+    if len(P) < 20:
+        return None
+    centre, radius, res = _sphere_fit(P)
+    if res > 0.05 * radius:
+        return None
+    own = np.zeros(len(probe.neutral), bool)
+    for i in cands:
+        own[probe.offsets[i]:probe.offsets[i + 1]] = True
+    return centre, radius, own
+
+
 def _check_eyelids(model, probe, col, where) -> None:
     irisd = model.fapu.get("IRISD0")
     if not irisd or not np.isfinite(irisd):
@@ -190,16 +226,11 @@ def _check_eyelids(model, probe, col, where) -> None:
         if gap > 0.25 * irisd:
             col.add("MOT004", f"FAP {fap_id} = 1024 leaves feature point {top} {gap:.4g} from {bottom} "
                     f"({gap / irisd:.2f} IRISD0): the eyelid does not close", where(fap_id))
-        if pupil not in probe.lead:
+        eye = _eyeball(model, probe, fap_id + 4, pupil)
+        if eye is None:
             continue
-        # the eyeball: the mesh instance holding the vertex nearest to the pupil
-        v = probe.lead[pupil]
-        k = int(np.searchsorted(probe.offsets, v, side="right") - 1)
-        eye = probe.neutral[probe.offsets[k]:probe.offsets[k + 1]]
-        centre = eye.mean(axis=0)
-        radius = float(np.median(np.linalg.norm(eye - centre, axis=1)))
-        others = np.ones(len(probe.neutral), bool)
-        others[probe.offsets[k]:probe.offsets[k + 1]] = False
+        centre, radius, own = eye
+        others = ~own
         d0 = np.linalg.norm(probe.neutral - centre, axis=1)
         d1 = np.linalg.norm(pts - centre, axis=1)
         inside = others & (d0 >= 0.98 * radius) & (d1 < 0.98 * radius)

@@ -1,0 +1,227 @@
+"""The embedded default face model (models/default_face.wrl.gz): structure, FAPU (D1), tables for every FAP,
+viseme and expression (D5), and what the issue asks of the motion.  Expected values come from the spec
+(directions from faps.csv, FAPU equations of D1) and the issue's own numbers, checked through the decoder."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mpeg4fa import spec
+
+pytest.importorskip("igl")
+
+
+@pytest.fixture(scope="module")
+def model():
+    import mpeg4fa
+
+    return mpeg4fa.load_model(None)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    from mpeg4fa.model import default_model_path
+    from mpeg4fa.scene import load
+
+    return load(default_model_path())
+
+
+def _deform(model, faps):
+    from mpeg4fa.animate import deform_frame
+
+    return [np.asarray(p, np.float64) for p in deform_frame(model, faps)]
+
+
+@pytest.fixture(scope="module")
+def fp_where(model, scene):
+    """label -> (mesh instance, vertex) where a feature point coincides with a mesh vertex at neutral."""
+    neutral = _deform(model, {})
+    fdp = scene.find("FDP")[0]
+    P = np.asarray(fdp.get("featurePointsCoord").get("point"))
+    out = {}
+    for fp in spec.feature_points():
+        best = None
+        for mi, V in enumerate(neutral):
+            d = np.linalg.norm(V - P[fp.fdp_index], axis=1)
+            i = int(np.argmin(d))
+            if d[i] < 1e-3 and (best is None or d[i] < best[2]):
+                best = (mi, i, d[i])
+        if best is not None:
+            out[fp.label] = best[:2]
+    return out
+
+
+def _fp(points, where, label):
+    mi, i = where[label]
+    return points[mi][i]
+
+
+def test_fapu_in_the_documented_ranges(model):
+    # D1 distances from the feature points; the brief asks for mm-like units: IRISD0 10-16, ES0 60-70, MW0 ~50
+    f = model.fapu
+    assert 10 <= f["IRISD0"] <= 16
+    assert 60 <= f["ES0"] <= 70
+    assert 44 <= f["MW0"] <= 56
+    assert 25 <= f["MNS0"] <= 40 and 40 <= f["ENS0"] <= 60
+
+
+def test_structure_and_every_table(scene):
+    tables = scene.find("FaceDefTables")
+    low = {t.get("fapID") for t in tables if t.get("fapID") >= 3}
+    assert low == set(range(3, 69))
+    assert {t.get("highLevelSelect") for t in tables if t.get("fapID") == 1} == set(range(1, 15))
+    assert {t.get("highLevelSelect") for t in tables if t.get("fapID") == 2} == set(range(1, 7))
+    for t in tables:
+        for m in t.get("faceDefMesh"):
+            b = np.asarray(m.get("intervalBorders"))
+            assert (np.diff(b) > 0).all() and (b == 0).sum() == 1                    # D2
+            k = len(m.get("coordIndex"))
+            assert len(m.get("displacements")) == k * (len(b) - 1)
+            if t.get("fapID") <= 2:
+                assert b.tolist() == [0, 63]                                          # D5
+    names = {n.def_name for n in scene.find("IndexedFaceSet")}
+    assert {"Skin", "UpperTeeth", "LowerTeeth", "Tongue", "LeftSclera", "LeftIris", "RightSclera",
+            "RightIris"} <= names
+    skin = next(n for n in scene.find("IndexedFaceSet") if n.def_name == "Skin")
+    assert 5000 <= len(skin.get("coord").get("point")) <= 20000
+    assert skin.get("color") is not None
+    # head, eyes and jaw are Transforms driven by FaceDefTransform (D4)
+    driven = {tr.get("faceSceneGraphNode").def_name for t in tables for tr in t.get("faceDefTransform")}
+    assert {"Head", "LeftEye", "RightEye", "Jaw", "LeftPupil", "RightPupil"} <= driven
+    head = next(n for n in scene.find("Transform") if n.def_name == "Head")
+    fdp = scene.find("FDP")[0]
+    p71 = np.asarray(fdp.get("featurePointsCoord").get("point"))[spec.fdp_index("7.1")]
+    assert np.allclose(head.get("center"), p71)
+
+
+def test_feature_points_on_the_mesh(fp_where):
+    # all points but 7.1 (top of the spine, inside the neck) are mesh vertices
+    assert set(spec.FEATURE_POINT_LABELS) - set(fp_where) == {"7.1"}
+
+
+TRANSLATION_FAPS = [f.id for f in spec.faps() if f.direction is not None and f.id >= 3]
+
+
+@pytest.mark.parametrize("fap_id", TRANSLATION_FAPS)
+def test_fap_moves_its_point_in_its_direction(model, fp_where, fap_id):
+    f = spec.fap(fap_id)
+    lead = "10.3" if fap_id == 67 else "10.4" if fap_id == 68 else f.fdp_point
+    unit = model.fapu[f.units + "0"] / 1024.0
+    neutral = _deform(model, {})
+    base = _fp(neutral, fp_where, lead)
+    d = np.asarray(f.direction)
+    for P in (50.0, 100.0):
+        moved = _fp(_deform(model, {fap_id: P}), fp_where, lead) - base
+        along = float(moved @ d)
+        assert along > 0.45 * P * unit, (fap_id, moved)            # in the documented direction
+        assert np.linalg.norm(moved) < 1.3 * P * unit
+    # ... by an amount that scales with the FAPU: a model with twice the FAPU moves twice as far (D1, D3)
+    from mpeg4fa.model import FaceModel
+    from mpeg4fa.scene import load
+    from mpeg4fa.model import default_model_path
+
+    if fap_id in (4, 19, 39, 53):
+        m2 = FaceModel.from_scene(load(default_model_path()), fapu={k: 2 * v for k, v in model.fapu.items()})
+        base2 = _fp(_deform(m2, {}), fp_where, lead)
+        moved2 = _fp(_deform(m2, {fap_id: 50.0}), fp_where, lead) - base2
+        moved1 = _fp(_deform(model, {fap_id: 50.0}), fp_where, lead) - base
+        np.testing.assert_allclose(moved2, 2 * moved1, atol=1e-4)
+
+
+def test_eyelids_close_completely(model, fp_where):
+    # issue: FAP 19 = 1024 (FAP 21 = 0) brings 3.1 to 3.3 within 5 % of IRISD0; likewise FAP 20 for 3.2/3.4
+    irisd0 = model.fapu["IRISD0"]
+    neutral = _deform(model, {})
+    for fap_id, top, bottom in ((19, "3.1", "3.3"), (20, "3.2", "3.4")):
+        closed = _deform(model, {fap_id: 1024})
+        gap = np.linalg.norm(_fp(closed, fp_where, top) - _fp(neutral, fp_where, bottom))
+        assert gap < 0.05 * irisd0, (fap_id, gap)
+
+
+def test_closed_eye_hides_the_eyeball(model, fp_where):
+    """Rays from the front into the eye opening hit the lid before the eyeball when FAP 19/20 = 1024."""
+    import igl
+
+    closed = _deform(model, {19: 1024, 20: 1024})
+    names = [m.name for m in model.meshes]
+    skin = names.index("Skin")
+    Fs = np.asarray(model.meshes[skin].faces, np.int64)
+    for side, sclera in ((1, "LeftSclera"), (-1, "RightSclera")):
+        ei = names.index(sclera)
+        Ve, Fe = closed[ei], np.asarray(model.meshes[ei].faces, np.int64)
+        c = Ve.mean(axis=0)
+        for dx in np.linspace(-9, 9, 7):
+            for dy in np.linspace(-5, 5, 5):
+                src = np.array([c[0] + dx, c[1] + dy, c[2] + 60.0])
+                he = igl.ray_mesh_intersect(src, np.array([0.0, 0.0, -1.0]), Ve, Fe, True)
+                if not he:
+                    continue
+                hs = igl.ray_mesh_intersect(src, np.array([0.0, 0.0, -1.0]), closed[skin], Fs, True)
+                assert hs and hs[0][1] < he[0][1], (side, dx, dy)
+
+
+def test_jaw_opens_and_lips_part(model, fp_where):
+    mns = model.fapu["MNS0"] / 1024.0
+    neutral = _deform(model, {})
+    P = 400.0
+    opened = _deform(model, {3: P})
+    drop = _fp(neutral, fp_where, "2.1")[1] - _fp(opened, fp_where, "2.1")[1]
+    assert 0.75 * P * mns < drop < 1.25 * P * mns                       # chin drops by about P x MNS
+    teeth = _fp(neutral, fp_where, "9.9")[1] - _fp(opened, fp_where, "9.9")[1]
+    assert teeth > 0.5 * P * mns                                        # the lower teeth are carried
+    gap0 = np.linalg.norm(_fp(neutral, fp_where, "2.3") - _fp(neutral, fp_where, "2.2"))
+    parted = _deform(model, {3: P, 5: -P, 52: -P})
+    gap = np.linalg.norm(_fp(parted, fp_where, "2.3") - _fp(parted, fp_where, "2.2"))
+    assert gap > gap0 + 0.6 * P * mns
+
+
+def test_rotations_turn_the_right_way(model, fp_where):
+    neutral = _deform(model, {})
+    # eyeball yaw "left" (+x), pitch "down" (-y): the pupil centre moves that way (§4.2)
+    for fap_id, lab, axis, sign in ((23, "3.5", 0, 1), (24, "3.6", 0, 1), (25, "3.5", 1, -1), (26, "3.6", 1, -1)):
+        moved = _fp(_deform(model, {fap_id: 20000}), fp_where, lab) - _fp(neutral, fp_where, lab)
+        assert sign * moved[axis] > 1.0, (fap_id, moved)
+    # head: yaw left turns the nose tip to +x, pitch down lowers it, roll right tips the skull top to -x
+    for fap_id, lab, axis, sign in ((49, "9.3", 0, 1), (48, "9.3", 1, -1), (50, "11.4", 0, -1)):
+        moved = _fp(_deform(model, {fap_id: 10000}), fp_where, lab) - _fp(neutral, fp_where, lab)
+        assert sign * moved[axis] > 2.0, (fap_id, moved)
+    # tongue roll: the borders rise
+    moved = _fp(_deform(model, {47: 30000}), fp_where, "6.3") - _fp(neutral, fp_where, "6.3")
+    assert moved[1] > 1.0
+
+
+def test_pupil_dilates_by_p_irisd(model):
+    names = [m.name for m in model.meshes]
+    i = names.index("LeftPupilDisc")
+    n0 = _deform(model, {})[i]
+    n1 = _deform(model, {29: 128})[i]
+    irisd = model.fapu["IRISD0"] / 1024.0
+    diam0 = np.ptp(n0[:, 0])
+    diam1 = np.ptp(n1[:, 0])
+    assert abs((diam1 - diam0) - 128 * irisd) < 0.05 * 128 * irisd + 1e-6
+
+
+def test_visemes_and_expressions_do_something(model, fp_where):
+    neutral = _deform(model, {})
+    gap0 = np.linalg.norm(_fp(neutral, fp_where, "2.3") - _fp(neutral, fp_where, "2.2"))
+    aa = _deform(model, {"viseme": (10, 0, 63)})
+    assert np.linalg.norm(_fp(aa, fp_where, "2.3") - _fp(aa, fp_where, "2.2")) > gap0 + 8.0
+    pp = _deform(model, {"viseme": (1, 0, 63)})
+    assert np.linalg.norm(_fp(pp, fp_where, "2.3") - _fp(pp, fp_where, "2.2")) < gap0 + 1.0
+    joy = _deform(model, {"expression": (1, 63, 0, 0)})
+    assert _fp(joy, fp_where, "8.3")[1] > _fp(neutral, fp_where, "8.3")[1] + 2.0     # mouth corners up
+    sad = _deform(model, {"expression": (2, 63, 0, 0)})
+    assert _fp(sad, fp_where, "8.3")[1] < _fp(neutral, fp_where, "8.3")[1] - 1.0
+    surprise = _deform(model, {"expression": (6, 63, 0, 0)})
+    assert _fp(surprise, fp_where, "4.3")[1] > _fp(neutral, fp_where, "4.3")[1] + 5.0  # brows up
+
+
+@pytest.mark.slow
+def test_model_regenerates_identically(tmp_path):
+    """`make model` rebuilds the committed file bit-for-bit."""
+    from mpeg4fa.authoring.default_model import write_models
+    from mpeg4fa.model import default_model_path
+
+    out = write_models(tmp_path)
+    assert out.read_bytes() == default_model_path().read_bytes()
