@@ -360,3 +360,40 @@ def test_str001_bad_stream(tmp_path):
     fap.write_text("2.1 test 25 1\n" + " ".join(["2"] * 68) + "\n0\n")
     fs = validate(parse(scene_text(), "face.wrl"), stream=str(fap), select="STR001")
     assert codes(fs) == ["STR001"] and fs[0].line == 2
+
+
+def _sphere(centre, r, n=8):
+    pts = []
+    for i in range(1, n):
+        th = np.pi * i / n
+        for j in range(2 * n):
+            ph = np.pi * j / n
+            pts.append(np.asarray(centre) + r * np.array([np.sin(th) * np.cos(ph), np.cos(th), np.sin(th) * np.sin(ph)]))
+    faces = []
+    for i in range(n - 2):
+        for j in range(2 * n):
+            a, b = i * 2 * n + j, i * 2 * n + (j + 1) % (2 * n)
+            faces.append((a, b, b + 2 * n, a + 2 * n))
+    return np.array(pts), faces
+
+
+def test_mot004_eyelid_into_eyeball_and_not_closing():
+    centre, r = (34.5, 100.0, -8.0), 8.0
+    P, faces = _sphere(centre, r)
+    ci = " ".join(" ".join(map(str, f)) + " -1" for f in faces)
+    graph = (f"      DEF LeftEye Transform {{ children [ Shape {{ geometry IndexedFaceSet {{ coord Coordinate "
+             f"{{ point [ {fmt(P)} ] }} coordIndex [ {ci} ] }} }} ] }}")
+    eye = ("FaceDefTables { fapID 23 faceDefTransform [ FaceDefTransform { faceSceneGraphNode USE LeftEye "
+           "fieldId 1 rotationDef 0 1 0 1 } ] }")
+    lid = _near("3.1")
+    # FAP 19 = 1024 moves the lid vertex by 16 × (0, -0.5, -0.5) = 8 down and 8 back: into the eyeball, and
+    # it stays 14 units from 3.3 (more than 0.25 IRISD0 = 4): the lid neither closes nor stays outside
+    text = scene_text(tables=eye + "\n" + table(fap=19, ci=f"[ {lid} ]", disp="[ 0 -0.5 -0.5 ]"), extra_graph=graph)
+    fs = run(text, "MOT004")
+    msgs = sorted(f.message for f in fs)
+    assert codes(fs) == ["MOT004", "MOT004"]
+    assert "does not close" in msgs[0] and "inside the eyeball" in msgs[1]
+    # straight down by 20 units (1024 × 16/1024 × 1.25): 3.1's grid vertex (35, 110) lands on 3.3's (35, 90),
+    # passing in front of the eyeball (its front is at z = 0, the skin plane)
+    text = scene_text(tables=eye + "\n" + table(fap=19, ci=f"[ {lid} ]", disp="[ 0 -1.25 0 ]"), extra_graph=graph)
+    assert codes(run(text, "MOT004")) == []
