@@ -67,6 +67,24 @@ class FapStream:
             mask=np.zeros((n_frames, 68), bool), values=np.zeros((n_frames, 68), np.float32),
             viseme=np.zeros((n_frames, 4), np.int16), expression=np.zeros((n_frames, 6), np.int16), **kw)
 
+    @classmethod
+    def concatenate(cls, parts: list[FapStream]) -> FapStream:
+        """One stream from consecutive pieces (e.g. the chunks of ``iter_fap``): header fields from the
+        first, arrays and warnings joined in order.  Frame numbers must keep increasing (not re-checked)."""
+        if not parts:
+            raise ValueError("concatenate needs at least one FapStream")
+        first = parts[0]
+
+        def cat(name: str) -> np.ndarray:
+            return np.concatenate([getattr(p, name) for p in parts])
+
+        lines = None
+        if all(p.record_lines is not None for p in parts):
+            lines = np.concatenate([p.record_lines for p in parts])  # type: ignore[misc]
+        return cls(fps=first.fps, frame_numbers=cat("frame_numbers"), mask=cat("mask"), values=cat("values"),
+                   viseme=cat("viseme"), expression=cat("expression"), name=first.name, version=first.version,
+                   source=first.source, record_lines=lines, warnings=[w for p in parts for w in p.warnings])
+
     def set_fap(self, fap_id: int, values: np.ndarray | float, frames: slice | np.ndarray = slice(None)) -> None:
         """Set low-level FAP ``fap_id`` (3..68) and its mask bit on ``frames``."""
         if not 3 <= fap_id <= 68:
