@@ -281,3 +281,13 @@ def test_real_files_rewrite_canonically(realdata, rel):
     assert np.array_equal(back.values, s.values)
     if s.version == "2.1":
         assert back == s
+
+
+def test_header_name_keeps_non_breaking_space():
+    # D14.3: only spaces and tabs separate header tokens; a no-break space is part of the name (found by
+    # the round-trip property test)
+    from mpeg4fa.fap import FapStream, format_fap, parse_fap
+
+    s = FapStream.empty(0, fps=1.0, name="0\xa00")
+    assert parse_fap(format_fap(s)).name == "0\xa00"
+    assert parse_fap(format_fap(FapStream.empty(0, fps=1.0, name="a \t b"))).name == "a b"

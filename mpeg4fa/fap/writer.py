@@ -10,8 +10,10 @@ import os
 
 import numpy as np
 
+
 from .._io import atomic_open
 from ..errors import ValidationError
+from ._records import TOKEN_RE
 from .checks import MAX_FRAME, check_values
 from .stream import FapStream
 
@@ -40,7 +42,8 @@ def format_fps(fps: float) -> str:
 def _name(name: str) -> str:
     if "\n" in name or "\r" in name:
         raise ValidationError(f"stream name {name!r} contains a line break; it cannot be a .fap header name")
-    return " ".join(name.split()) or "mpeg4fa"
+    # D14.3: header tokens are separated by spaces and tabs only (a no-break space stays inside a token)
+    return " ".join(TOKEN_RE.findall(name)) or "mpeg4fa"
 
 
 def _format_block(vals: np.ndarray) -> list[str]:
