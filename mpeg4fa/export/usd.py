@@ -22,6 +22,8 @@ innermost Transform.  ``timeCodesPerSecond = framesPerSecond = fps`` and time co
 
 from __future__ import annotations
 
+import os
+
 import re
 from pathlib import Path
 from typing import Any
@@ -62,6 +64,10 @@ def _moving(a: np.ndarray) -> bool:
 def build(animation: Any, *, audio: Any = None, usd_skel: bool = False, meters_per_unit: float | None = None,
           progress: Progress | None = None, audio_relative_to: Path | None = None) -> Any:
     """An in-memory ``Usd.Stage`` holding ``animation`` (see the module docs)."""
+    # Time-code values need crate 0.9; writing it from the start keeps USD from printing an "upgrading crate
+    # file" warning on stderr (the library stays quiet).  Read by USD once, when pxr is first imported.
+    os.environ.setdefault("USD_WRITE_NEW_USDC_FILES_AS_VERSION", "0.9.0")
+    os.environ.setdefault("TF_ENV_SETTING_ALERTS_ENABLED", "0")  # no banner about the setting above
     try:
         from pxr import Gf, Sdf, Usd, UsdGeom, UsdMedia, UsdSkel, Vt
     except ImportError:  # pragma: no cover
