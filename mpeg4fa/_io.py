@@ -85,3 +85,13 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def read_text_lenient(path: str | os.PathLike) -> str:
+    """A text file's content: UTF-8 (a BOM skipped) or, when it is not valid UTF-8, Latin-1, so that no byte
+    of an old file (CANDIDE comments, Xface names) is lost."""
+    data = Path(path).read_bytes()
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return data.decode("latin-1")

@@ -363,13 +363,21 @@ def model_size(anim: Any) -> float:
 _BAD = re.compile(r"[^A-Za-z0-9_.-]+")
 
 
-def unique_names(names: Iterable[str], fallback: str = "mesh") -> list[str]:
-    """Names made safe for file formats (letters, digits, ``_.-``; not starting with a digit) and unique."""
+_IDENT = re.compile(r"[^A-Za-z0-9_]+")
+
+
+def unique_names(names: Iterable[str], fallback: str = "mesh", *, identifier: bool = False,
+                 taken: Iterable[str] | None = None) -> list[str]:
+    """Names made safe and unique (also against ``taken``): for file formats letters, digits and ``_.-`` not
+    starting with a digit, ``.`` or ``-``; with ``identifier=True`` (USD prim names) letters, digits and ``_``
+    not starting with a digit.  Empty names become ``<fallback><k>``."""
+    bad = _IDENT if identifier else _BAD
+    lead = "" if identifier else ".-"
     out: list[str] = []
-    seen: set[str] = set()
+    seen: set[str] = set(taken or ())
     for k, name in enumerate(names):
-        base = _BAD.sub("_", name or "").strip("_") or f"{fallback}{k}"
-        if base[0].isdigit() or base[0] in ".-":
+        base = bad.sub("_", name or "").strip("_") or f"{fallback}{k}"
+        if base[0].isdigit() or base[0] in lead:
             base = f"_{base}"
         cand, i = base, 1
         while cand in seen:

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import os
 
-import re
 from pathlib import Path
 from typing import Any
 
@@ -35,26 +34,14 @@ from .._io import atomic_path
 from ..errors import MissingDependencyError
 from ._common import (Progress, axis_angle_to_quat, check_animation, exact_targets, extents, iterate, local_chunks,
                       local_is_static, local_points, mesh_color, quat_continuous, quat_normalize, read_audio,
-                      without_missing_exact)
+                      unique_names, without_missing_exact)
 
-_IDENT = re.compile(r"[^A-Za-z0-9_]+")
 CHUNK = 256  # frames of local points evaluated at a time
 
 
 def _prim_names(names: list[str], fallback: str, taken: set[str] | None = None) -> list[str]:
     """Valid, sibling-unique USD prim names."""
-    out = []
-    seen = set(taken or ())
-    for k, name in enumerate(names):
-        base = _IDENT.sub("_", name or "").strip("_") or f"{fallback}{k}"
-        if base[0].isdigit():
-            base = "_" + base
-        cand, i = base, 1
-        while cand in seen:
-            cand, i = f"{base}_{i}", i + 1
-        seen.add(cand)
-        out.append(cand)
-    return out
+    return unique_names(names, fallback, identifier=True, taken=taken)
 
 
 def _moving(a: np.ndarray) -> bool:

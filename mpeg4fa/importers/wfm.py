@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import read_text_lenient
 from ..errors import ParseError
 
 _SECTION = re.compile(r"#\s*([A-Z][A-Z ]+[A-Z])\s*:\s*$")
@@ -275,9 +276,5 @@ def _texture(L: _Lines, rows, nv: int) -> tuple[np.ndarray | None, str]:
 
 def read_wfm(path: str | Path) -> Wfm:
     """Read a ``.wfm`` file (UTF-8, or Latin-1 when not valid UTF-8)."""
-    data = Path(path).read_bytes()
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        text = data.decode("latin-1")
+    text = read_text_lenient(path)
     return parse_wfm(text, str(path))

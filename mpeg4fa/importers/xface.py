@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import spec
+from .._io import read_text_lenient
 from ..errors import ParseError, ValidationError
 from ._scene import MeshPart, MeshTable, face_scene
 
@@ -157,11 +158,7 @@ def _fap_number(raw: int, fp: str) -> int | None:
 
 
 def read_fdp(path: str | Path) -> XfaceFdp:
-    data = Path(path).read_bytes()
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        text = data.decode("latin-1")
+    text = read_text_lenient(path)
     return parse_fdp(text, str(path))
 
 
