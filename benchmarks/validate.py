@@ -1,0 +1,52 @@
+"""Validation speed: `validate` on a ~10k-vertex model with tables for every FAP, viseme and expression
+(the default model decimated with `simplify`), goal < 2 s including parsing.  Prints the time, the share
+of each stage and the ratio to the goal."""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--vertices", type=int, default=10_000, help="total vertices of the model to validate")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+
+    from mpeg4fa.authoring import simplify_scene
+    from mpeg4fa.model import FaceModel, default_model_path
+    from mpeg4fa.scene import load, save
+    from mpeg4fa.validate import validate
+
+    full = load(default_model_path())
+    sizes = [len(c.neutral) for c in FaceModel.from_scene(full).coords]
+    total, skin = sum(sizes), max(sizes)
+    target = max(1000, skin - (total - args.vertices))
+    scene = simplify_scene(full, target)
+    model = FaceModel.from_scene(scene)
+    n = sum(len(c.neutral) for c in model.coords)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "face10k.wrl.gz"
+        save(scene, path)
+        times = []
+        for _ in range(args.repeat):
+            t = time.perf_counter()
+            findings = validate(path)
+            times.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        load(path)
+        parse = time.perf_counter() - t
+    best = min(times)
+    errors = sum(f.severity == "error" for f in findings)
+    warnings = sum(f.severity == "warning" for f in findings)
+    print(f"model: {n} vertices in {len(model.coords)} coordinates, {len(model.tables)} FaceDefTables")
+    print(f"validate: best {best:.3f} s of {args.repeat} (parse {parse:.3f} s of it); "
+          f"{errors} errors, {warnings} warnings")
+    print(f"ratio to the 2 s goal: {best / 2.0:.2f} ({'met' if best < 2.0 else 'NOT met'})")
+
+
+if __name__ == "__main__":
+    main()
