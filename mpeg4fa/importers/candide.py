@@ -77,7 +77,7 @@ AU_TO_FAP: dict[str, tuple[int, int | None]] = {
     "Lip corner depressor": (59, 60),
     "Outer brow raiser": (35, 36),
     "Inner brows raiser": (31, 32),
-    "Brow lowerer": (33, 34),
+    "Brow lowerer": (37, 38),      # it draws the brows together (and down): squeeze_l/r_eyebrow
     "Eyes closed": (19, 20),
     "Lid tightener": (21, 22),
     "Upper lid raiser": (19, 20),
