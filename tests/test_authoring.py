@@ -263,3 +263,42 @@ def test_sampled_tables_reproduce_the_trajectory_at_the_borders():
         want = traj(P * unit)
         for row, vid in ((0, 7), (1, 3)):
             np.testing.assert_allclose(_d3(P, borders, per[vid], unit), want[row], atol=2e-4)
+
+
+def test_fold_free_envelope_on_a_grid():
+    """EffectBuilder._envelope: a weight that drops from 1 to 0 across one 1 mm cell, moved 10 mm along the
+    drop, folds the sheet; the envelope only raises the weight, keeps frozen vertices, and afterwards no
+    triangle turns over (checked by the triangle normals, independently of the solver)."""
+    from types import SimpleNamespace
+
+    from mpeg4fa.authoring.effects import UNFOLD_MARGIN, EffectBuilder
+    from mpeg4fa.authoring.rig import SkinGeometry
+
+    n = 31
+    xs, ys = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float), indexing="ij")
+    V = np.column_stack([xs.ravel(), ys.ravel(), np.zeros(n * n)])
+    q = np.arange(n * n).reshape(n, n)
+    a, b, c, d = q[:-1, :-1].ravel(), q[1:, :-1].ravel(), q[1:, 1:].ravel(), q[:-1, 1:].ravel()
+    F = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
+    geo = SimpleNamespace(V=V, F=F, n=len(V))
+    geo.edges = SkinGeometry.edges.fget(geo)
+    geo.hat_gradients = SkinGeometry.hat_gradients.fget(geo)
+    w0 = (V[:, 0] <= 10).astype(float)
+    D = np.array([10.0, 0.0, 0.0])
+    frozen = V[:, 0] >= 28
+    eb = SimpleNamespace(g=geo)
+
+    def flips(w):
+        P = V + w[:, None] * D
+        n0 = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+        n1 = np.cross(P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]])
+        return int(np.count_nonzero(np.einsum("ij,ij->i", n0, n1) < 0))
+
+    assert flips(w0) > 0
+    w = EffectBuilder._envelope(eb, w0, [np.broadcast_to(D, V.shape)], frozen)
+    assert flips(w) == 0
+    assert (w >= w0 - 1e-12).all() and (w <= 1.0).all()
+    assert np.array_equal(w[frozen], w0[frozen])
+    # the fall-off along the motion is now at least UNFOLD_MARGIN × |D| long (at y = 15, along x)
+    row = w[q[:, 15]]
+    assert np.count_nonzero((row > 1e-6) & (row < 1 - 1e-6)) >= UNFOLD_MARGIN * 10 - 1

@@ -225,3 +225,42 @@ def test_model_regenerates_identically(tmp_path):
 
     out = write_models(tmp_path)
     assert out.read_bytes() == default_model_path().read_bytes()
+
+
+# the issue's check amplitudes: half a FAPU distance (512 units of IRISD/MNS, 256 of MW/ES/ENS), 0.2 rad
+_HALF_FAPU = {"IRISD": 512.0, "MNS": 512.0, "MW": 256.0, "ES": 256.0, "ENS": 256.0, "AU": 20000.0}
+
+
+# lip-contour FAPs keep their narrow partition-of-unity weights (visemes add them up); see docs/model.md
+_LIP_CONTOUR = set(range(4, 14)) | set(range(51, 61))
+
+
+def test_no_triangle_turns_over_at_half_a_fapu(model):
+    """Every FAP but the lip-contour ones, alone at ± half a FAPU distance (or its documented bound), leaves
+    every triangle of every mesh facing the way it faced (normal · neutral normal > 0): the fall-offs are wide
+    enough for the motion (jaw, chin, brows, cheeks, nose, ears, eyelids, head)."""
+    neutral = _deform(model, {})
+    faces = [np.asarray(m.faces, np.int64) for m in model.meshes]
+
+    def normals(P, F):
+        return np.cross(P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]])
+
+    n0 = [normals(P, F) for P, F in zip(neutral, faces)]
+    bad = {}
+    for f in spec.faps()[2:]:
+        if not model.has_table(f.id) or f.id in _LIP_CONTOUR:
+            continue
+        amp = min(_HALF_FAPU[f.units], f.documented_range[1])
+        for sign in ((1.0,) if f.unidirectional else (1.0, -1.0)):
+            moved = _deform(model, {f.id: sign * amp})
+            flips = sum(int(np.count_nonzero(np.einsum("ij,ij->i", a, normals(P, F)) < 0))
+                        for a, P, F in zip(n0, moved, faces))
+            if flips:
+                bad[(f.id, sign * amp)] = flips
+    assert bad == {}
+
+
+def test_midline_points_on_the_midline(model):
+    """FDP006: the mid-line feature points sit on x = 0."""
+    for lab in ("2.1", "2.2", "2.3", "2.10", "8.1", "8.2", "9.3"):
+        assert abs(model.feature_points[spec.feature_point(lab).fdp_index][0]) < 1e-3, lab

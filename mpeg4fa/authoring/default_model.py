@@ -23,6 +23,8 @@ from .tables import TableBuilder
 VOXEL = 1.25
 SKIN_TARGET_FACES = 22000
 FILE_NAME = "default_face.wrl.gz"
+#: feature points on the face's mid-line, placed exactly on x = 0
+MIDLINE_POINTS = ("2.1", "2.2", "2.3", "2.10", "8.1", "8.2", "9.3")
 
 
 def _clean(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -293,6 +295,11 @@ def build_rig() -> Rig:
     pts["6.4"] = ("Tongue", int(np.argmin(gv[:, 0])))
     pts["7.1"] = np.array([0.0, -62.0, -14.0])
 
+    # mid-line points sit exactly on x = 0 (FDP006 symmetry): their vertex moves there (at most ~2 mm)
+    for lab in MIDLINE_POINTS:
+        v = pts.get(lab)
+        if isinstance(v, tuple) and v[0] == skin and abs(V[v[1], 0]) < 2.5:
+            V[v[1], 0] = 0.0
     by_name = {p.name: p for p in parts}
     points = np.zeros((84, 3))
     fp_vertex: dict[str, tuple[str, int]] = {}

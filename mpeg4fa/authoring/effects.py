@@ -27,6 +27,13 @@ from .rig import Rig, SkinGeometry
 
 Traj = Callable[[float], np.ndarray]
 
+#: at most this many relaxation passes per weight envelope (``EffectBuilder._envelope``)
+UNFOLD_ITERATIONS = 400
+#: the fall-off along the motion is at least this many times the largest check displacement
+UNFOLD_MARGIN = 1.3
+#: ... and across it at least this many times (a round patch rather than a narrow tongue of skin)
+UNFOLD_ROUND = 0.8
+
 
 @dataclass
 class MeshMotion:
@@ -154,37 +161,193 @@ class EffectBuilder:
             w = W.smoothstep(w)
         return w
 
-    def _mesh_translate(self, r: dict[str, Any], w: np.ndarray, fap: int) -> Effect:
+    def _mesh_translate(self, r: dict[str, Any], w: np.ndarray, fap: int, hat: np.ndarray | None = None
+                        ) -> Effect:
+        """Translation of the skin by weight × the lead path.  ``hat`` (n,): the partition of unity along x
+        that multiplies ``w``; the fold-free envelope widens ``w`` before the hat is applied, so FAPs of one
+        partition used together still add up to one (widened) lip or brow instead of each dragging its own."""
         g = self.g
+        h = np.ones(g.n) if hat is None else hat
+        wf = w * h
         # the lead point moves by exactly `amplitude` FAPU per unit of FAP value
         lead = self.rig.fp(r["lead"])
         d = np.linalg.norm(g.V - lead, axis=1)
-        li = int(np.argmin(np.where(w > 0, d, np.inf))) if (w > 0).any() else -1
-        if li >= 0 and d[li] < 0.05 * self.fapu["MW0"] and w[li] > 0.05:
-            w = w / w[li]
-        idx = np.nonzero(w > 1e-3)[0]
-        ww = w[idx]
+        li = int(np.argmin(np.where(wf > 0, d, np.inf))) if (wf > 0).any() else -1
+        scale = 1.0
+        if li >= 0 and d[li] < 0.05 * self.fapu["MW0"] and wf[li] > 0.05:
+            scale = 1.0 / wf[li]
+        hs = scale * h
+        w_pre = w
+        w = np.minimum(w_pre * hs, 1.0)
         path = _path(r, fap, self.unit[fap])
-        bulge = float(r.get("bulge", 0.0))
+        bulge0 = float(r.get("bulge", 0.0))
+        borders = self._borders(r, fap, graded=bool(r.get("unfold", True)))
+        unit = self.unit[fap]
+        if not r.get("unfold", True):
+            shapes = {bd: (w, bulge0) for bd in borders}
+        else:
+            # the fall-off widens with the amplitude (fold-free at every border up to the check amplitude of
+            # validate.motion, that envelope beyond it); small values keep nearly the recipe's own weight, so
+            # FAPs that form a partition of unity still add up where they are used together
+            cap = {1: 0.0, -1: 0.0}
+            for c in self._check_amps(fap):
+                cap[1 if c > 0 else -1] = abs(c)
+            cache: dict[float, tuple[np.ndarray, float]] = {}
+            shapes = {}
+            for bd in borders:
+                a = bd * unit
+                if a == 0:
+                    shapes[bd] = (w, bulge0)
+                    continue
+                ae = float(np.sign(a)) * min(abs(a), cap[1 if a > 0 else -1] or abs(a))
+                if ae not in cache:
+                    eye = r["kind"] == "eyelid"
+                    we = self._unfold(w_pre, path, [ae], allow_eye=eye, rounding=float(r.get("rounding", 1.0)))
+                    we = np.minimum(we * hs, 1.0)
+                    if hat is not None:       # what the hat's own slope still folds
+                        we = self._unfold(we, path, [ae], allow_eye=eye, rounding=float(r.get("rounding", 1.0)))
+                    bulge = bulge0
+                    for i in range(5):       # the normal bulge is not part of the envelope: weaken it
+                        if not bulge or not self._turns_over(we, path, bulge, [ae]):
+                            break
+                        bulge = 0.5 * bulge if i < 3 else 0.0
+                    cache[ae] = (we, bulge)
+                shapes[bd] = cache[ae]
+        wall = np.max(np.stack([sh[0] for sh in shapes.values()]), axis=0)
+        idx = np.nonzero(wall > 1e-3)[0]
         nrm = g.normals[idx]
-        bump = 4.0 * ww * (1.0 - ww) if bulge else None
-
-        def traj(a: float, ww=ww, nrm=nrm, bump=bump) -> np.ndarray:
-            d = path(a)
+        samples = []
+        for bd in borders:
+            we, bulge = shapes[bd]
+            ww = we[idx]
+            d = path(bd * unit)
             out = ww[:, None] * d[None, :]
             if bulge:
-                out = out + (bulge * np.linalg.norm(d) * bump)[:, None] * nrm
-            return out
+                out = out + (bulge * np.linalg.norm(d) * 4.0 * ww * (1.0 - ww))[:, None] * nrm
+            samples.append(out)
+        bx = np.asarray(borders, np.float64) * unit
+        S = np.stack(samples)                                    # (N, K, 3) at the borders
 
-        return Effect(fap, [MeshMotion(self.rig.skin.name, idx, traj)], borders=self._borders(r, fap))
+        def traj(a: float, bx=bx, S=S) -> np.ndarray:
+            """Piecewise linear between the border shapes (what the table stores, D2), extended linearly."""
+            k = int(np.clip(np.searchsorted(bx, a) - 1, 0, len(bx) - 2))
+            t = (a - bx[k]) / (bx[k + 1] - bx[k])
+            return S[k] + t * (S[k + 1] - S[k])
 
-    def _borders(self, r: dict[str, Any], fap: int) -> tuple[int, ...]:
+        return Effect(fap, [MeshMotion(self.rig.skin.name, idx, traj)], borders=borders)
+
+    def _unfold(self, w: np.ndarray, path: Callable[[float], np.ndarray], amps: list[float],
+                allow_eye: bool = False, rounding: float = 1.0) -> np.ndarray:
+        """Fold-free envelope of a weight (n,) for the translation ``w(x) D``.
+
+        A triangle turns over when ``1 + D·∇w < 0`` (∇w: the weight's gradient on the triangle): the weight
+        falls off along D faster than 1/|D|.  With D = ``path(a)`` the lead displacement at each amplitude a of
+        ``amps`` (model units), the weight is raised (never lowered) until
+        ``D·∇w >= -1/UNFOLD_MARGIN`` on every triangle: per offending triangle, the vertex whose rise helps
+        most goes up by what is missing, repeated to a fixed point (a max-plus dilation along the motion).
+        So the fall-off becomes at least ``UNFOLD_MARGIN |D|`` long along D and stays as it was across it.
+        Across the motion the weight may fall by at most 1 per ``rounding × UNFOLD_ROUND × |D|`` (rounding 0:
+        no such limit).  Lid shells and (except for eyelid FAPs) the eye sockets are never raised."""
+        g = self.g
+        disps = [np.broadcast_to(path(a), (g.n, 3)) for a in amps]
+        frozen = ~g.main | (np.zeros(g.n, bool) if allow_eye else g.eye_zone)
+        iso = rounding * UNFOLD_ROUND * max(float(np.linalg.norm(d[0])) for d in disps)
+        return self._envelope(w, disps, frozen, iso=iso)
+
+    def _check_amps(self, fap: int) -> list[float]:
+        """The amplitudes (model units or radians) at which ``validate.motion`` checks FAP ``fap``."""
+        from ..validate.motion import check_amplitude
+
+        f = spec.fap(fap)
+        amp = check_amplitude(fap) * self.unit[fap]
+        return [s * amp for s in ((1.0,) if f.unidirectional else (1.0, -1.0))]
+
+    def _envelope(self, w: np.ndarray, disps: list[np.ndarray], frozen: np.ndarray, iso: float = 0.0,
+                  margin: float = 0.0) -> np.ndarray:
+        """Raise the weight (n,) until the motions ``w_v D_v`` (each D (n, 3): the displacement at full
+        weight) turn no skin triangle over (see ``_unfold``); ``frozen`` (n,) vertices keep their weight.  With
+        ``iso`` > 0 (model units) the weight also falls by at most 1 per ``iso`` along any edge, so a large motion
+        moves a round patch, not a narrow tongue of skin; that rounding never raises a weight faster than a
+        fold-free slope from a frozen vertex.  ``margin`` overrides ``UNFOLD_MARGIN``."""
+        g = self.g
+        F = g.F
+        grads = g.hat_gradients                               # (m, 3, 3): ∇φ_i per triangle and corner
+        cs = []
+        for D in disps:
+            d = D[F].mean(axis=1)                             # (m, 3): the triangle's motion at full weight
+            c = np.einsum("mij,mj->mi", grads, d)             # (m, 3): D·∇φ_i
+            cs.append((c, np.where(frozen[F], -np.inf, c)))
+        w = w.copy()
+        lim = 1.0 / (margin or UNFOLD_MARGIN)
+        if iso > 0:
+            E = g.edges
+            elen = np.linalg.norm(g.V[E[:, 1]] - g.V[E[:, 0]], axis=1)
+            drop = elen / iso
+            # the rounding never piles weight against a frozen zone faster than a fold-free slope
+            dmax = max(float(np.max(np.linalg.norm(D, axis=1))) for D in disps)
+            rise = elen / max(UNFOLD_MARGIN * dmax, 1e-12)
+            cap = np.where(frozen, w, np.inf)
+            for _ in range(UNFOLD_ITERATIONS):
+                c2 = cap.copy()
+                np.minimum.at(c2, E[:, 1], cap[E[:, 0]] + rise)
+                np.minimum.at(c2, E[:, 0], cap[E[:, 1]] + rise)
+                if np.array_equal(c2, cap):
+                    break
+                cap = c2
+        for _ in range(UNFOLD_ITERATIONS):
+            need = np.zeros(g.n)
+            if iso > 0:
+                np.maximum.at(need, E[:, 1], w[E[:, 0]] - drop)
+                np.maximum.at(need, E[:, 0], w[E[:, 1]] - drop)
+                need = np.minimum(need, cap)
+                need[frozen] = 0.0
+            for c, cfree in cs:
+                gsum = np.einsum("ij,ij->i", w[F], c)
+                bad = np.nonzero(gsum < -lim)[0]
+                if len(bad) == 0:
+                    continue
+                cb = np.where(w[F[bad]] >= 1.0 - 1e-9, -np.inf, cfree[bad])     # capped corners cannot rise
+                k = np.argmax(cb, axis=1)
+                ck = cb[np.arange(len(bad)), k]
+                ok = np.isfinite(ck) & (ck > 1e-12)
+                bad, k, ck = bad[ok], k[ok], ck[ok]
+                vid = F[bad, k]
+                target = w[vid] + (-lim - gsum[bad]) / ck
+                np.maximum.at(need, vid, target)
+            new = np.minimum(np.maximum(w, need), 1.0)
+            if np.max(new - w, initial=0.0) < 1e-6:
+                break
+            w = new
+        return w
+
+    def _turns_over(self, w: np.ndarray, path: Callable[[float], np.ndarray], bulge: float,
+                    amps: list[float]) -> bool:
+        """Whether a skin triangle turns over at these amplitudes with this weight (n,) and bulge."""
+        g = self.g
+        F = g.F
+        n0 = np.cross(g.V[F[:, 1]] - g.V[F[:, 0]], g.V[F[:, 2]] - g.V[F[:, 0]])
+        for a in amps:
+            d = path(a)
+            V1 = g.V + w[:, None] * d[None, :] + (bulge * np.linalg.norm(d) * 4.0 * w * (1.0 - w))[:, None] * g.normals
+            n1 = np.cross(V1[F[:, 1]] - V1[F[:, 0]], V1[F[:, 2]] - V1[F[:, 0]])
+            if (np.einsum("ij,ij->i", n0, n1) < 0).any():
+                return True
+        return False
+
+    def _borders(self, r: dict[str, Any], fap: int, graded: bool = False) -> tuple[int, ...]:
+        """Interval borders: the recipe's, or the documented range and segment ends; ``graded`` adds a
+        quarter and the whole check amplitude of ``validate.motion`` in each sign (the fall-off widens there)."""
         if "borders" in r:
             b = tuple(int(x) for x in r["borders"])
         else:
+            from ..validate.motion import check_amplitude
+
             f = spec.fap(fap)
             lo, hi = f.documented_range
-            inner = sorted({int(s["to"]) for s in r.get("segments", [])})
+            inner = {int(s["to"]) for s in r.get("segments", [])}
+            if graded:
+                c = int(check_amplitude(fap))
+                inner |= {v for v in (c // 4, c, -c // 4, -c) if lo < v < hi}
             b = tuple(sorted({int(lo), 0, int(hi), *inner}))
         if list(b) != sorted(set(b)) or b.count(0) != 1 or len(b) < 2:
             raise ValidationError(f"FAP {fap}: interval borders {list(b)} must increase and hold exactly one 0 (D2)")
@@ -239,7 +402,10 @@ class EffectBuilder:
         else:
             lat = (hi_x - x) if side > 0 else (x - lo_x)
         w = w * W.smoothstep(lat / max(reach, 1e-6))
-        if "hat" in r:
+        if side != 0:       # ... and a soft inner end past the mid-line (no shear crease where the band stops)
+            lat_in = (x - lo_x) if side > 0 else (hi_x - x)
+            w = w * W.smoothstep(lat_in / max(hi_x - lo_x - reach, 1e-6) * 2.0)
+        if "hat" in r:      # (brows: the envelope widens the band with its hat; fold-free that way)
             w *= g.hat(list(r["hat"]), r["lead"])
         return self._mesh_translate(r, w, fap)
 
@@ -309,9 +475,8 @@ class EffectBuilder:
         fi = np.concatenate(fixed + [zi])
         fv = np.concatenate(vals + [np.zeros(len(zi))])
         w = W.harmonic(g.V, g.F, fi, fv, k=int(r.get("k", 2)), active=active)
-        if "hat" in r:
-            w *= g.hat(list(r["hat"]), lead_lab)
-        return self._mesh_translate(r, w, fap)
+        hat = g.hat(list(r["hat"]), lead_lab) if "hat" in r else None
+        return self._mesh_translate(r, w, fap, hat=hat)
 
     # jaw ---------------------------------------------------------------------------------------------------
     def jaw_weight(self, lips_follow: bool) -> np.ndarray:
@@ -368,10 +533,15 @@ class EffectBuilder:
         fap = r["fap"]
         pivot, rate, tr = self.jaw_rates()
         w = self.jaw_weight(bool(r.get("lips_follow", False)))
+        ax = np.array([1.0, 0.0, 0.0])
+        if r.get("unfold", True):          # raise the fall-off where the opening would fold the skin
+            g = self.g
+            disps = [_rot_many(g.V, pivot, ax, np.full(g.n, rate * a)) - g.V + tr[None, :] * a
+                     for a in self._check_amps(fap)]
+            w = self._envelope(w, disps, ~g.main, margin=2.0)
         idx = np.nonzero(w > 1e-3)[0]
         ww = w[idx]
         P0 = self.g.V[idx]
-        ax = np.array([1.0, 0.0, 0.0])
 
         def traj(a: float, ww=ww, P0=P0) -> np.ndarray:
             moved = _rot_many(P0, pivot, ax, ww * rate * a)
@@ -411,11 +581,15 @@ class EffectBuilder:
         th0, ph, rad = li.theta, li.phi, li.radius
         c = li.centre
         P0 = self.rig.skin.vertices[li.index]
+        # the far part of the shell (tucked under the skin, up to over the top of the eyeball) follows the
+        # margin less, so that it neither wraps over the pole nor folds when the lid opens wide
+        # (the columns meet at the pole: no shift there; the fall-off spans the whole way from the margin)
+        taper = np.clip(np.cos(th0) / np.maximum(np.cos(li.own_margin), 1e-6), 0.0, 1.0)
 
         def traj(a: float) -> np.ndarray:
             s = a / irisd0                       # 1 = the centre column reaches the other lid's margin
             target = np.clip(s_own + sign * s * span, -1.0, 1.0)
-            th = th0 + (np.arcsin(target) - li.own_margin)
+            th = th0 + (np.arcsin(target) - li.own_margin) * taper
             dirs = np.stack([np.sin(ph * li.side) * np.cos(th), np.sin(th), np.cos(ph * li.side) * np.cos(th)], -1)
             return c + dirs * rad[:, None] - P0
 
@@ -528,6 +702,9 @@ class EffectBuilder:
                 n = -n
             below = -(g.V - p0) @ n
             w = W.smoothstep(below / self.L(r, "neck_fade", "0.9 ES0")) * g.main
+            if r.get("unfold", True):      # no fold where the twist concentrates (the head above stays rigid)
+                disps = [_rot_many(g.V, c, axis, np.full(g.n, -a)) - g.V for a in self._check_amps(fap)]
+                w = self._envelope(w, disps, ~g.main | (below <= 0))
             idx = np.nonzero(w > 1e-3)[0]
             ww = w[idx]
             P0 = g.V[idx]

@@ -146,6 +146,28 @@ class SkinGeometry:
                 c = p(lab) - np.array([0.0, 0.0, irisd0])
             self.eye_zone |= np.linalg.norm(self.V - c, axis=1) < 1.45 * irisd0
 
+    @property
+    def edges(self) -> np.ndarray:
+        """Unique undirected edges (k, 2) of the skin, lower index first."""
+        if getattr(self, "_edges", None) is None:
+            e = np.concatenate([self.F[:, [0, 1]], self.F[:, [1, 2]], self.F[:, [2, 0]]])
+            self._edges = np.unique(np.sort(e, axis=1), axis=0)
+        return self._edges
+
+    @property
+    def hat_gradients(self) -> np.ndarray:
+        """(m, 3, 3): per triangle, the gradient (3-vector) of each corner's linear hat function."""
+        if getattr(self, "_hat_grads", None) is None:
+            V, F = self.V, self.F
+            n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+            a2 = np.einsum("ij,ij->i", n, n)
+            out = np.zeros((len(F), 3, 3))
+            for i in range(3):
+                e = V[F[:, (i + 2) % 3]] - V[F[:, (i + 1) % 3]]        # edge opposite corner i
+                out[:, i] = np.cross(n, e) / np.maximum(a2, 1e-30)[:, None]
+            self._hat_grads = out
+        return self._hat_grads
+
     def _nearest_main(self, p: np.ndarray) -> int:
         d = np.linalg.norm(self.V - p, axis=1)
         d[~self.main] = np.inf
