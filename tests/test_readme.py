@@ -25,6 +25,7 @@ def test_readme_promises():
     assert "make demo" in head and "make test" in head
     for name in COMMANDS:
         assert f"mpeg4fa {name}" in text, name
-    for must in ("points_000", "faces_000", "mesh_names", "SYN001", "STR004", "docs/img/demo_frame.png"):
+    for must in ("points_000", "faces_000", "mesh_names", "SYN001", "STR004", "docs/img/demo_frame.png",
+                 "docs/img/sheet.png"):
         assert must in text, must
-    assert (ROOT / "docs" / "img" / "demo_frame.png").is_file()
+    assert (ROOT / "docs" / "img" / "demo_frame.png").is_file() and (ROOT / "docs" / "img" / "sheet.png").is_file()
