@@ -26,7 +26,7 @@ _NO_CH = _tab.N_CHANNELS  # index of the all-zero amplitude column
 def _unit_for(model: FaceModel, fap_id: int, use_fapu: bool, missing: dict[int, Any] | None = None) -> float:
     """s_f (D3) / FAPU_f (D4) of a table: 1 for FAP 1/2 or when model units are chosen, AU for angles.  If the
     needed length FAPU is unavailable (D1, D12) the FAP is recorded in ``missing`` (fap → the D1 error) and 0 is
-    returned; the decoder raises that error as soon as the FAP has a non-zero value."""
+    returned; the decoder raises that error before decoding (D1: the model needs that FAPU)."""
     if fap_id <= 2 or not use_fapu:
         return 1.0
     u = spec.fap(fap_id).units
