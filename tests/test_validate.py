@@ -397,3 +397,11 @@ def test_mot004_eyelid_into_eyeball_and_not_closing():
     # passing in front of the eyeball (its front is at z = 0, the skin plane)
     text = scene_text(tables=eye + "\n" + table(fap=19, ci=f"[ {lid} ]", disp="[ 0 -1.25 0 ]"), extra_graph=graph)
     assert codes(run(text, "MOT004")) == []
+
+
+def test_fdp002_too_many_points():
+    pts = np.vstack([feature_points(), [[0.0, 0.0, 0.0]]])
+    text = scene_text(fp=pts, n_fp=85)
+    fs = run(text, "FDP,SYN,TAB")
+    assert codes(fs) == ["FDP002"] and "85 points; at most 84" in fs[0].message
+    assert (fs[0].line, fs[0].col) == pos_of(text, "[", 0)
