@@ -231,14 +231,16 @@ def test_model_regenerates_identically(tmp_path):
 _HALF_FAPU = {"IRISD": 512.0, "MNS": 512.0, "MW": 256.0, "ES": 256.0, "ENS": 256.0, "AU": 20000.0}
 
 
-# lip-contour FAPs keep their narrow partition-of-unity weights (visemes add them up); see docs/model.md
-_LIP_CONTOUR = set(range(4, 14)) | set(range(51, 61))
+# the lip-corner FAPs keep their narrow partition-of-unity weights (used together with their inner/outer
+# partner in the visemes and expressions); see docs/model.md
+_LIP_CORNERS = {6, 7, 12, 13, 53, 54, 59, 60}
 
 
 def test_no_triangle_turns_over_at_half_a_fapu(model):
-    """Every FAP but the lip-contour ones, alone at ± half a FAPU distance (or its documented bound), leaves
+    """Every FAP but the lip-corner ones, alone at ± half a FAPU distance (or its documented bound), leaves
     every triangle of every mesh facing the way it faced (normal · neutral normal > 0): the fall-offs are wide
-    enough for the motion (jaw, chin, brows, cheeks, nose, ears, eyelids, head)."""
+    enough for the motion (jaw, chin, brows, cheeks, nose, ears, eyelids, head, and the mid-lip FAPs 4, 5,
+    8–11, 51, 52, 55–58 through their shared lip weights)."""
     neutral = _deform(model, {})
     faces = [np.asarray(m.faces, np.int64) for m in model.meshes]
 
@@ -248,7 +250,7 @@ def test_no_triangle_turns_over_at_half_a_fapu(model):
     n0 = [normals(P, F) for P, F in zip(neutral, faces)]
     bad = {}
     for f in spec.faps()[2:]:
-        if not model.has_table(f.id) or f.id in _LIP_CONTOUR:
+        if not model.has_table(f.id) or f.id in _LIP_CORNERS:
             continue
         amp = min(_HALF_FAPU[f.units], f.documented_range[1])
         for sign in ((1.0,) if f.unidirectional else (1.0, -1.0)):
@@ -264,3 +266,20 @@ def test_midline_points_on_the_midline(model):
     """FDP006: the mid-line feature points sit on x = 0."""
     for lab in ("2.1", "2.2", "2.3", "2.10", "8.1", "8.2", "9.3"):
         assert abs(model.feature_points[spec.feature_point(lab).fdp_index][0]) < 1e-3, lab
+
+
+@pytest.mark.parametrize("group,lead", [((5, 10, 11, 52, 57, 58), "2.3"), ((4, 8, 9, 51, 55, 56), "2.2")])
+def test_equal_lip_values_move_the_lip_once(model, fp_where, group, lead):
+    """The mid-lip FAPs of one lip share one widened weight (a partition of unity along and across the lip):
+    all six at the same value P move the lip edge by about P x MNS and no skin vertex by much more than that
+    (FAPs widened one by one would add up to several times P x MNS below or above the lip)."""
+    mns = model.fapu["MNS0"] / 1024.0
+    neutral = _deform(model, {})
+    skin = max(range(len(neutral)), key=lambda i: len(neutral[i]))
+    for P in (-128.0, -500.0):
+        moved = _deform(model, {f: P for f in group})
+        d = spec.fap(group[0]).direction
+        along = float((_fp(moved, fp_where, lead) - _fp(neutral, fp_where, lead)) @ np.asarray(d))
+        assert 0.85 * abs(P) * mns < abs(along) < 1.2 * abs(P) * mns, (P, along)
+        most = float(np.max(np.linalg.norm(moved[skin] - neutral[skin], axis=1)))
+        assert most < 1.2 * abs(P) * mns, (P, most / (abs(P) * mns))

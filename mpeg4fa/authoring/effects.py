@@ -33,6 +33,8 @@ UNFOLD_ITERATIONS = 400
 UNFOLD_MARGIN = 1.3
 #: ... and across it at least this many times (a round patch rather than a narrow tongue of skin)
 UNFOLD_ROUND = 0.8
+#: shared lip groups: the hats along the lip contour are at least this many times |D| wide (Gaussian width)
+LIP_HAT_WIDEN = 0.5
 
 
 @dataclass
@@ -124,6 +126,7 @@ class EffectBuilder:
         self.fapu = self.g.fapu
         self.unit = spec.fap_unit_values(self.fapu)
         self._jaw_w: dict[bool, np.ndarray] = {}
+        self._group_env: dict[tuple, np.ndarray] = {}      # lip groups: (group, amplitude, path) -> envelope
 
     # -- helpers -------------------------------------------------------------------------------------------
     def L(self, recipe: dict[str, Any], key: str, default: Any) -> float:
@@ -161,11 +164,15 @@ class EffectBuilder:
             w = W.smoothstep(w)
         return w
 
-    def _mesh_translate(self, r: dict[str, Any], w: np.ndarray, fap: int, hat: np.ndarray | None = None
+    def _mesh_translate(self, r: dict[str, Any], w: np.ndarray, fap: int, hat: np.ndarray | None = None,
+                        share: Callable[[float], np.ndarray] | None = None, group: str | None = None
                         ) -> Effect:
         """Translation of the skin by weight × the lead path.  ``hat`` (n,): the partition of unity along x
         that multiplies ``w``; the fold-free envelope widens ``w`` before the hat is applied, so FAPs of one
-        partition used together still add up to one (widened) lip or brow instead of each dragging its own."""
+        partition used together still add up to one (widened) lip or brow instead of each dragging its own.
+        ``group`` (lip groups): ``w`` is the weight the whole group shares, its envelope is computed once per
+        group and amplitude; ``share(a)`` (n,) is this FAP's part of it at amplitude a (model units; the
+        group's shares sum to 1 at every a, ``share(0)`` = ``hat``)."""
         g = self.g
         h = np.ones(g.n) if hat is None else hat
         wf = w * h
@@ -202,10 +209,20 @@ class EffectBuilder:
                 ae = float(np.sign(a)) * min(abs(a), cap[1 if a > 0 else -1] or abs(a))
                 if ae not in cache:
                     eye = r["kind"] == "eyelid"
-                    we = self._unfold(w_pre, path, [ae], allow_eye=eye, rounding=float(r.get("rounding", 1.0)))
-                    we = np.minimum(we * hs, 1.0)
-                    if hat is not None:       # what the hat's own slope still folds
+                    rnd = float(r.get("rounding", 1.0))
+                    if group is not None:
+                        key = (group, ae, tuple(np.round(path(ae), 9)))
+                        if key not in self._group_env:
+                            self._group_env[key] = self._unfold(w_pre, path, [ae], allow_eye=eye, rounding=rnd)
+                        we = np.minimum(self._group_env[key] * (scale * share(ae)), 1.0)
+                    else:
+                        we = self._unfold(w_pre, path, [ae], allow_eye=eye, rounding=rnd)
+                        we = np.minimum(we * hs, 1.0)
+                    if hat is not None and group is None:     # what the hat's own slope still folds
                         we = self._unfold(we, path, [ae], allow_eye=eye, rounding=float(r.get("rounding", 1.0)))
+                    elif group is not None:     # a share's last flips: raised just enough, along the motion
+                        frozen = ~g.main | (np.zeros(g.n, bool) if eye else g.eye_zone)
+                        we = self._envelope(we, [np.broadcast_to(path(ae), (g.n, 3))], frozen, margin=1.02)
                     bulge = bulge0
                     for i in range(5):       # the normal bulge is not part of the envelope: weaken it
                         if not bulge or not self._turns_over(we, path, bulge, [ae]):
@@ -437,6 +454,9 @@ class EffectBuilder:
         t = np.where(upper, t_up, t_lo)
         t = np.clip(t, 0.0, None)
         band = inlips & (t <= 1)
+        if r.get("shared", False) and side in ("upper", "lower"):
+            return self._lip_shared(r, band, inlips, t_up if side == "upper" else t_lo,
+                                    (up_in, up_out) if side == "upper" else (lo_in, lo_out))
         if contour == "inner":
             prof = 1.0 - W.smoothstep(t)
         else:
@@ -477,6 +497,52 @@ class EffectBuilder:
         w = W.harmonic(g.V, g.F, fi, fv, k=int(r.get("k", 2)), active=active)
         hat = g.hat(list(r["hat"]), lead_lab) if "hat" in r else None
         return self._mesh_translate(r, w, fap, hat=hat)
+
+    def _lip_shared(self, r: dict[str, Any], band: np.ndarray, inlips: np.ndarray, t: np.ndarray,
+                    contours: tuple[Callable, Callable]) -> Effect:
+        """A lip FAP of a shared group (``shared = true``; the group = one lip, ``side``, both contours).
+
+        The group weight (n,) is the same for every FAP of the lip: 1 on the whole lip band (inner to outer
+        contour), biharmonic fall-off to 0 at ``group_radius`` from the mouth centre, on the other lip and deep
+        in the mouth; the fold-free envelope widens it once per amplitude (``_mesh_translate``, ``group``).
+        Each FAP gets its share: the hat along x times the contour share across the lip, p_in(t) =
+        1 - smoothstep((t - ½)/s + ½) (t: 0 at the inner, 1 at the outer contour), p_out = 1 - p_in.  s = 1 up
+        to the amplitude where that slope stays fold-free (the lead points move exactly 1 FAPU per unit);
+        beyond, s = UNFOLD_MARGIN × 1.5 |D| / lip height, so the share is fold-free too and the shares still
+        sum to the group weight: equal values move the lip once, one FAP a smooth patch."""
+        g = self.g
+        fap = r["fap"]
+        side = r["side"]
+        contour = r.get("contour", "inner")
+        Rg = self.L(r, "group_radius", "0.95 MW0")
+        dm = np.linalg.norm(g.V - g.mid, axis=1)
+        active = g.main & (dm < Rg)
+        same = (g.side_val > 0) if side == "upper" else (g.side_val < 0)
+        sel = active & band & same
+        zero = active & ((dm > 0.85 * Rg) | ~same | g.eye_zone)
+        zero |= active & g.interior & ~inlips & (g.V[:, 2] < g.mid[2] - self.L(r, "depth", "0.3 MW0"))
+        zero &= ~sel
+        fi = np.concatenate([np.nonzero(sel)[0], np.nonzero(zero)[0]])
+        fv = np.concatenate([np.ones(int(sel.sum())), np.zeros(int(zero.sum()))])
+        key = ("lipw", side)
+        if key not in self._group_env:
+            self._group_env[key] = W.harmonic(g.V, g.F, fi, fv, k=int(r.get("k", 2)), active=active)
+        w = self._group_env[key]
+        hat = g.hat(list(r["hat"]), r["lead"]) if "hat" in r else np.ones(g.n)
+        c_in, c_out = contours
+        xcl = g.V[:, 0]
+        height = np.maximum(np.abs(c_out(xcl) - c_in(xcl)), 1e-6)
+        path = _path(r, fap, self.unit[fap])
+
+        def share(a: float) -> np.ndarray:
+            dn = float(np.linalg.norm(path(a)))
+            s = np.maximum(1.0, UNFOLD_MARGIN * 2.0 * dn / height)
+            p_in = 1.0 - W.smoothstep(np.clip((t - 0.5) / s + 0.5, 0.0, 1.0))
+            # along x the hats widen too (a round patch, no tent): still a partition of unity
+            hx = g.hat(list(r["hat"]), r["lead"], min_sigma=LIP_HAT_WIDEN * dn) if "hat" in r else hat
+            return hx * (p_in if contour == "inner" else 1.0 - p_in)
+
+        return self._mesh_translate(r, w, fap, hat=share(0.0), share=share, group=side)
 
     # jaw ---------------------------------------------------------------------------------------------------
     def jaw_weight(self, lips_follow: bool) -> np.ndarray:

@@ -218,14 +218,15 @@ class SkinGeometry:
         xs, ys = pts[order, 0], pts[order, 1]
         return lambda x: np.interp(x, xs, ys)
 
-    def hat(self, labels: list[str], lead: str) -> np.ndarray:
+    def hat(self, labels: list[str], lead: str, min_sigma: float = 0.0) -> np.ndarray:
         """Partition-of-unity weight along x over the listed points (normalised Gaussians, width 0.8 × the
         mean spacing): about 1 at the lead point, small at the others; beyond the outermost points the end
-        point's weight continues.  The weights of all points of one list sum to 1 everywhere."""
+        point's weight continues.  The weights of all points of one list sum to 1 everywhere.  ``min_sigma``
+        (model units): a wider Gaussian width (the shared lip groups widen their hats with the amplitude)."""
         xs = np.array([self.rig.fp(lab)[0] for lab in labels])
         order = np.sort(xs)
         spacing = float(np.mean(np.diff(order))) if len(xs) > 1 else 1.0
-        sigma = max(0.55 * spacing, 1e-6)
+        sigma = max(0.55 * spacing, min_sigma, 1e-6)
         x = self.V[:, 0]
         # log-sum-exp for stability far from all points
         e = -((x[:, None] - xs[None, :]) / sigma) ** 2
