@@ -405,3 +405,14 @@ def test_fdp002_too_many_points():
     fs = run(text, "FDP,SYN,TAB")
     assert codes(fs) == ["FDP002"] and "85 points; at most 84" in fs[0].message
     assert (fs[0].line, fs[0].col) == pos_of(text, "[", 0)
+
+
+def test_str002_visemes_and_expressions(tmp_path):
+    # D5: viseme_select1 = 3 at blend 40 is used; viseme_select2 = 5 at blend 63 has weight 0, so it is not
+    fap = tmp_path / "v.fap"
+    mask = ["0"] * 68
+    mask[0] = mask[1] = "1"
+    fap.write_text("2.1 test 25 1\n" + " ".join(mask) + "\n0 3 5 63 0 2 10 4 0 0 0\n")
+    fs = validate(parse(scene_text(), "face.wrl"), stream=str(fap), select="STR002")
+    msgs = sorted(f.message for f in fs)
+    assert len(fs) == 2 and msgs[0].startswith("expression 2 (sadness)") and msgs[1].startswith("viseme 3 (TH)")

@@ -42,22 +42,21 @@ def check_stream(model, stream, col: Collector) -> None:
                 t = int(np.argmax(used))
                 col.add("STR002", f"FAP {f} ({spec.fap(f).name}) is used (first in frame "
                         f"{stream.frame_numbers[t]}) but {model.name} has no table for it (D11)", at(t))
-        vis = stream.mask[:, 0]
-        for v in range(1, 15):
-            used = vis & (((stream.viseme[:, 0] == v) & (stream.viseme[:, 2] > 0))
-                          | ((stream.viseme[:, 1] == v) & (stream.viseme[:, 2] < 63)))
-            if used.any() and not model.has_table(1, v):
-                t = int(np.argmax(used))
-                col.add("STR002", f"viseme {v} ({spec.viseme(v).label}) is used (first in frame "
-                        f"{stream.frame_numbers[t]}) but {model.name} has no table for it (D11)", at(t))
-        ex = stream.mask[:, 1]
-        for e in range(1, 7):
-            used = ex & (((stream.expression[:, 0] == e) & (stream.expression[:, 1] > 0))
-                         | ((stream.expression[:, 2] == e) & (stream.expression[:, 3] > 0)))
-            if used.any() and not model.has_table(2, e):
-                t = int(np.argmax(used))
-                col.add("STR002", f"expression {e} ({spec.expression(e).name}) is used (first in frame "
-                        f"{stream.frame_numbers[t]}) but {model.name} has no table for it (D11)", at(t))
+        # FAP 1 (D5): v1 weighs b, v2 weighs 63 - b; FAP 2: e1 weighs i1, e2 weighs i2
+        vis, ex = stream.viseme, stream.expression
+        high = (
+            (1, 14, stream.mask[:, 0], ((vis[:, 0], vis[:, 2] > 0), (vis[:, 1], vis[:, 2] < 63)),
+             lambda k: f"viseme {k} ({spec.viseme(k).label})"),
+            (2, 6, stream.mask[:, 1], ((ex[:, 0], ex[:, 1] > 0), (ex[:, 2], ex[:, 3] > 0)),
+             lambda k: f"expression {k} ({spec.expression(k).name})"),
+        )
+        for fap_id, top, masked, slots, label in high:
+            for k in range(1, top + 1):
+                used = masked & np.logical_or.reduce([(sel == k) & amp for sel, amp in slots])
+                if used.any() and not model.has_table(fap_id, k):
+                    t = int(np.argmax(used))
+                    col.add("STR002", f"{label(k)} is used (first in frame {stream.frame_numbers[t]}) but "
+                            f"{model.name} has no table for it (D11)", at(t))
     # STR004: groups partly transmitted
     for g in spec.fap_groups():
         if g.number == 1:
