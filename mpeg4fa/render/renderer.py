@@ -84,6 +84,12 @@ class Renderer:
                 raise ValueError(f"mesh {m.name!r}: points of shape {m.points.shape}, expected "
                                  f"({len(self.times)}, N, 3)")
         self.camera = camera or self._auto_camera()
+        # Clipping range from the bounds of every frame, computed once: VTK's own per-frame reset walks the
+        # pipeline of every actor (~4 ms a frame on the default model).  Blended frames stay inside them.
+        lo = np.min([m.points.min(axis=(0, 1)) for m in self.meshes], axis=0).astype(np.float64)
+        hi = np.max([m.points.max(axis=(0, 1)) for m in self.meshes], axis=0).astype(np.float64)
+        pad = 0.05 * float(np.linalg.norm(hi - lo)) + 1e-6
+        self._bounds = tuple(float(v) for pair in zip(lo - pad, hi + pad) for v in pair)
         pv = import_pyvista()
         self._pv = pv
         self._pl = pl = pv.Plotter(off_screen=True, window_size=(self.width, self.height), lighting="none")
@@ -232,7 +238,7 @@ class Renderer:
             cur = [self._points(k, where) for k in range(len(self.meshes))]
             self._fp_poly.points[:] = np.array([cur[o][v] for o, v in zip(owner, vert)]) + offset
             self._fp_poly.Modified()
-        self._pl.renderer.ResetCameraClippingRange()
+        self._pl.renderer.ResetCameraClippingRange(*self._bounds)
         self._current = where
 
     def _raw(self, where: tuple[int, int, float]) -> np.ndarray:
