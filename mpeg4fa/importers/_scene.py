@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..model import build as B
 from ..scene.nodes import Node, Scene
 
 
@@ -33,42 +34,26 @@ class MeshTable:
 
 def face_scene(parts: list[MeshPart], points: np.ndarray, tables: list[MeshTable], source: str,
                info: list[str] | None = None) -> Scene:
-    """A Scene with one Face.  ``points``: (84, 3) feature points in fdp_index order (D12)."""
+    """A Scene with one Face (built with :mod:`mpeg4fa.model.build`).  ``points``: (84, 3) feature points in
+    fdp_index order (D12)."""
     ifs_nodes = []
     shapes = []
     for p in parts:
-        ifs = Node("IndexedFaceSet", {
-            "coord": Node("Coordinate", {"point": np.asarray(p.points, float).reshape(-1, 3)}),
-            "coordIndex": np.hstack([np.asarray(p.faces, np.int64).reshape(-1, 3),
-                                     -np.ones((len(p.faces), 1), np.int64)]).ravel(),
-            "creaseAngle": 1.5,
-        }, def_name=p.name)
+        coord_index = np.hstack([np.asarray(p.faces, np.int64).reshape(-1, 3),
+                                 -np.ones((len(p.faces), 1), np.int64)]).ravel()
+        extra = {"creaseAngle": 1.5}
         if p.texcoords is not None:
-            ifs.fields["texCoord"] = Node("TextureCoordinate", {"point": np.asarray(p.texcoords, float)})
+            extra["texCoord"] = Node("TextureCoordinate", {"point": np.asarray(p.texcoords, float)})
+        ifs = B.indexed_face_set(p.points, coord_index, def_name=p.name, **extra)
         ifs_nodes.append(ifs)
-        mat = Node("Material", {"diffuseColor": np.asarray(p.color, float)})
-        shapes.append(Node("Shape", {"appearance": Node("Appearance", {"material": mat}), "geometry": ifs}))
-    table_nodes = []
-    for t in tables:
-        meshes = []
-        for part, borders, idx, disp in t.entries:
-            meshes.append(Node("FaceDefMesh", {
-                "faceSceneGraphNode": ifs_nodes[part],
-                "intervalBorders": np.asarray(borders, np.int64),
-                "coordIndex": np.asarray(idx, np.int64),
-                "displacements": np.asarray(disp, float).reshape(-1, 3),
-            }))
-        fields = {"fapID": int(t.fap_id), "faceDefMesh": meshes}
-        if t.fap_id in (1, 2):
-            fields["highLevelSelect"] = int(t.select)
-        table_nodes.append(Node("FaceDefTables", fields))
-    fdp = Node("FDP", {
-        "featurePointsCoord": Node("Coordinate", {"point": np.asarray(points, float).reshape(-1, 3)}),
-        "faceSceneGraph": [Node("Group", {"children": shapes})],
-        "faceDefTables": table_nodes,
-    })
-    roots = []
+        shapes.append(B.shape(ifs, diffuse=p.color))
+    table_nodes = [
+        B.face_def_tables(t.fap_id, t.select if t.fap_id in (1, 2) else None,
+                          meshes=[B.face_def_mesh(ifs_nodes[part], borders, idx, disp)
+                                  for part, borders, idx, disp in t.entries])
+        for t in tables]
+    scene = B.face_scene(points, table_nodes, [Node("Group", {"children": shapes})], source=source,
+                         face_def="Face")
     if info:
-        roots.append(Node("WorldInfo", {"title": "mpeg4fa import", "info": list(info)}))
-    roots.append(Node("Face", {"fdp": fdp}, def_name="Face"))
-    return Scene(roots=roots, source=source, format="vrml")
+        scene.roots.insert(0, Node("WorldInfo", {"title": "mpeg4fa import", "info": list(info)}))
+    return scene

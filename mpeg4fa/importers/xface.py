@@ -171,14 +171,16 @@ def load_submeshes(path: Path, fmt: str) -> list[tuple[np.ndarray, np.ndarray]]:
 
         loaded = trimesh.load(str(path), process=False, maintain_order=True, force="scene", group_material=False)
         return [(np.asarray(g.vertices, float), np.asarray(g.faces, np.int64)) for g in loaded.geometry.values()]
+    from ..model.facemodel import triangulate
     from ..scene import load
-    from ..validate.scene_checks import coord_points, polygons
+    from ..validate.scene_checks import coord_points
 
     scene = load(path)
     out = []
     for node in scene.find("IndexedFaceSet"):
-        tris = [(p[0], p[i], p[i + 1]) for p in polygons(node.get("coordIndex")) for i in range(1, len(p) - 1)]
-        out.append((coord_points(node), np.asarray(tris, np.int64).reshape(-1, 3)))
+        points = coord_points(node)
+        faces, _ = triangulate(node, len(points), str(path))
+        out.append((points, faces.astype(np.int64)))
     return out
 
 

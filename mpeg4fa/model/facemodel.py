@@ -158,7 +158,9 @@ def _per_vertex(values: np.ndarray, index: np.ndarray, coord_index: np.ndarray, 
     return out
 
 
-def _find_face(scene: Scene, face: str | None) -> Node:
+def find_face(scene: Scene, face: str | None) -> Node:
+    """The Face node used for decoding (D9): the first in depth-first order, or the one DEF'd ``face``;
+    ValidationError when there is none."""
     if face is not None:
         node = scene.defs.get(face)
         if node is None or node.type != "Face":
@@ -233,7 +235,7 @@ class FaceModel:
         if expand_protos is not None and getattr(scene, "protos", None):
             scene = expand_protos(scene)
         src = scene.source
-        face_node = _find_face(scene, face)
+        face_node = find_face(scene, face)
         warnings: list[Diagnostic] = list(getattr(scene, "diagnostics", []) or [])
         fit_node = face_node.fields.get("fit")
         if fit_node is not None:

@@ -18,14 +18,14 @@ MIRROR_TOLERANCE = 0.10
 
 
 def find_face(scene: Scene, face: str | None = None) -> Node | None:
-    """The Face node used for decoding (D9): the first in depth-first order, or the one DEF'd ``face``."""
-    if face is not None:
-        node = scene.defs.get(face)
-        return node if node is not None and node.type == "Face" else None
-    for node in scene.walk():
-        if node.type == "Face":
-            return node
-    return None
+    """The Face node used for decoding (D9, :func:`mpeg4fa.model.facemodel.find_face`), or None."""
+    from ..errors import ValidationError
+    from ..model.facemodel import find_face as model_find_face
+
+    try:
+        return model_find_face(scene, face)
+    except ValidationError:
+        return None
 
 
 def _walk(nodes: list[Node]):
