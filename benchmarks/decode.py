@@ -4,7 +4,7 @@ Model: 10k vertices, one FaceDefTables for each of the 66 low-level FAPs, 4 inte
 the 10 % of vertices nearest a random centre (``mpeg4fa.model.build.synthetic_face``).  Stream: 10k frames,
 all 66 FAPs transmitted in every frame.
 
-* batch decode time vs this machine's roofline: max(output bytes ÷ memory-copy bandwidth, table flops ÷
+* batch decode time (compiled kernel, and the numpy GEMM backend) vs this machine's roofline: max(output bytes ÷ memory-copy bandwidth, table flops ÷
   float32 GEMM rate), both measured here; table flops = 2 × T × Σ_targets 3·K (the tables' non-zeros);
 * speed-up over the plain-loop reference decoder (``mpeg4fa.animate.reference``) on a frame subset, and the
   largest difference between the two;
@@ -25,6 +25,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mpeg4fa import decode  # noqa: E402
+from mpeg4fa.animate import kernel  # noqa: E402
 from mpeg4fa.animate.reference import reference_decode  # noqa: E402
 from mpeg4fa.fap.stream import FapStream  # noqa: E402
 from mpeg4fa.model import FaceModel  # noqa: E402
@@ -77,27 +78,36 @@ def main() -> None:
     table_flops = 2.0 * args.frames * nnz3
     out_bytes = args.frames * n * 3 * 4
     t0 = time.perf_counter()
-    decode(model, st.__class__.empty(2), range_check="lenient")   # compile the plan (not timed below)
+    backends = ["kernel", "numpy"] if kernel.available() else ["numpy"]
+    for b in backends:   # compile the plan and each backend's layout (not timed below)
+        decode(model, st.__class__.empty(2), range_check="lenient", backend=b)
     t_plan = time.perf_counter() - t0
-    # the machine is shared: measure bandwidth, GEMM rate and the decode twice, interleaved; keep the best
-    bw, gemm, t_batch = 0.0, 0.0, float("inf")
+    # the machine is shared: measure bandwidth, GEMM rate and each decode twice, interleaved; keep the best
+    bw, gemm = 0.0, 0.0
+    times = {b: float("inf") for b in backends}
+    anim = None
     for _ in range(2):
         bw, gemm = max(bw, copy_bandwidth()), max(gemm, gemm_rate())
-        t0 = time.perf_counter()
-        anim = decode(model, st, range_check="lenient")
-        t_batch = min(t_batch, time.perf_counter() - t0)
-        if _ < 1:
-            del anim
+        for b in backends:
+            anim = None
+            t0 = time.perf_counter()
+            anim = decode(model, st, range_check="lenient", backend=b)
+            times[b] = min(times[b], time.perf_counter() - t0)
     roof = max(out_bytes / bw, table_flops / gemm)
+    t_batch = times[backends[0]]
     plan = model._cache[("plan", "extrapolate", "fapu", "fapu")]
-    blocks = plan.inst[0]["blocks"]
+    blocks = plan.blocks(0)
     gemm_flops = 2.0 * args.frames * sum(d.shape[0] * d.shape[1] for _, _, _, d in blocks)
+    got_k = anim.meshes[0].points                       # the last decode (numpy backend)
+    if len(backends) > 1:
+        k_vs_np = float(np.max(np.abs(decode(model, _slice(st, np.arange(64)), range_check="lenient",
+                                             backend="kernel").meshes[0].points - got_k[:64])))
 
     sub = np.arange(args.ref_frames)
     t0 = time.perf_counter()
     ref = reference_decode(scene, _slice(st, sub), unmasked="hold")
     t_ref = (time.perf_counter() - t0) / len(sub)
-    got = anim.meshes[0].points[sub].astype(np.float64)
+    got = decode(model, _slice(st, sub), range_check="lenient").meshes[0].points.astype(np.float64)
     diff = float(np.max(np.abs(got - ref[0])))
     rel = float(np.max(np.abs(got - ref[0]) / np.maximum(1.0, np.abs(ref[0]))))
     per_frame = t_batch / args.frames
@@ -116,10 +126,17 @@ def main() -> None:
     print(f"stream: {args.frames} frames; output {out_bytes / 1e9:.2f} GB; table {table_flops / 1e9:.2f} GFLOP")
     print(f"roofline: max({out_bytes / bw:.3f} s memory, {table_flops / gemm:.3f} s flops) = {roof:.3f} s")
     roof_basis = max(out_bytes / bw, gemm_flops / gemm)
-    print(f"batch decode: {t_batch:.3f} s  -> {t_batch / roof:.2f} x roofline (target <= 2)")
-    print(f"  the compiled basis: {len(blocks)} column segments, GEMMs of {gemm_flops / 1e9:.1f} GFLOP "
-          f"({gemm_flops / table_flops:.1f} x the tables' non-zeros) at {gemm_flops / t_batch / 1e9:.0f} GFLOP/s; "
-          f"vs the roofline of that basis ({roof_basis:.3f} s): {t_batch / roof_basis:.2f} x")
+    print(f"batch decode ({backends[0]}): {t_batch:.3f} s  -> {t_batch / roof:.2f} x roofline (target <= 2); "
+          f"{out_bytes / t_batch / 1e9:.1f} GB/s of output, {table_flops / t_batch / 1e9:.0f} GFLOP/s of table "
+          f"non-zeros ({kernel.threads()} threads)" if backends[0] == "kernel" else
+          f"batch decode (numpy; kernel not built: {kernel.unavailable_reason()}): {t_batch:.3f} s  -> "
+          f"{t_batch / roof:.2f} x roofline (target <= 2)")
+    if len(backends) > 1:
+        print(f"  numpy GEMM backend: {times['numpy']:.3f} s -> {times['numpy'] / roof:.2f} x roofline; the kernel "
+              f"is {times['numpy'] / t_batch:.1f} x faster; max |kernel - numpy| {k_vs_np:.1e}")
+    print(f"  the GEMM basis: {len(blocks)} column segments, GEMMs of {gemm_flops / 1e9:.1f} GFLOP "
+          f"({gemm_flops / table_flops:.1f} x the tables' non-zeros) at {gemm_flops / times['numpy'] / 1e9:.0f} "
+          f"GFLOP/s; vs the roofline of that basis ({roof_basis:.3f} s): {times['numpy'] / roof_basis:.2f} x")
     print(f"reference: {t_ref:.3f} s/frame vs {per_frame * 1e3:.3f} ms/frame -> {t_ref / per_frame:.0f} x "
           f"(target >= 200); max |diff| {diff:.2e} (relative {rel:.2e}; target 1e-5)")
     print(f"deform: all 66 FAPs median {t_def * 1e3:.3f} ms (best {t_def_min * 1e3:.3f}), one FAP "

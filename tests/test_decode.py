@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from mpeg4fa import decode
-from mpeg4fa.animate import decode_iter
+from mpeg4fa.animate import decode_iter, kernel
 from mpeg4fa.animate.reference import ell, reference_decode
 from mpeg4fa.fap.stream import FapStream
 from mpeg4fa.model import FaceModel
@@ -18,6 +18,8 @@ from mpeg4fa.model.build import (D1_POINTS, face_def_mesh, face_def_tables, face
 
 FP = feature_points_array(D1_POINTS)
 HS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+#: the batch backends to test: the compiled kernel when it was built (tests/test_decode_kernel.py says why not)
+BACKENDS = ["numpy"] + (["kernel"] if kernel.available() else [])
 
 
 def _rich_scene(seed: int = 0):
@@ -71,14 +73,14 @@ def _random_stream(rng, t=6, p_mask=0.6):
 @given(seed=st.integers(0, 10_000), unmasked=st.sampled_from(["hold", "zero", "interpolate"]),
        beyond=st.sampled_from(["extrapolate", "clamp"]), tu=st.sampled_from(["fapu", "model"]),
        xu=st.sampled_from(["fapu", "model"]), hl=st.sampled_from(["raw", "unit"]),
-       mirror=st.sampled_from([False, True, "lr", "io"]))
-def test_agrees_with_reference_decoder(seed, unmasked, beyond, tu, xu, hl, mirror):
+       mirror=st.sampled_from([False, True, "lr", "io"]), backend=st.sampled_from(BACKENDS))
+def test_agrees_with_reference_decoder(seed, unmasked, beyond, tu, xu, hl, mirror, backend):
     scene = _rich_scene(seed % 7)
     model = FaceModel.from_scene(scene)
     stream = _random_stream(np.random.default_rng(seed))
     opts = dict(unmasked=unmasked, beyond=beyond, table_units=tu, transform_units=xu, highlevel_amplitude=hl,
                 mirror=mirror)
-    anim = decode(model, stream, range_check="lenient", **opts)
+    anim = decode(model, stream, range_check="lenient", backend=backend, **opts)
     ref = reference_decode(scene, stream, **opts)
     assert len(ref) == len(anim.meshes) == 3
     for m, r in zip(anim.meshes, ref):
@@ -221,7 +223,7 @@ def test_deform_matches_decode_and_block_boundaries():
     np.testing.assert_allclose(model.deform(vals)[0], batch, atol=1e-5)
     ref = reference_decode(scene, s)[0][0]
     np.testing.assert_allclose(batch, ref, atol=1e-4)
-    segs = plan._plan(model, "extrapolate", "fapu", "fapu").inst[0]["blocks"]
+    segs = plan._plan(model, "extrapolate", "fapu", "fapu").blocks(0)
     assert len(segs) > 1 and segs[0][0] == 0 and segs[-1][1] == 3 * 3000   # several segments, all columns
     assert all(a[1] == b[0] for a, b in zip(segs, segs[1:]))
 

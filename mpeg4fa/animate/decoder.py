@@ -24,6 +24,8 @@ from .animation import AnimatedMesh, Animation, DeformedCoord, TransformTrack
 from .plan import _Plan, _plan
 
 DEFAULT_CHUNK = 1024
+#: batch-geometry backends: "auto" = the compiled kernel when it was built, else "numpy" (GEMMs); same results
+BACKENDS = ("auto", "kernel", "numpy")
 
 
 def _check_choice(name: str, value: Any, choices: tuple, decision: str) -> None:
@@ -38,6 +40,7 @@ def _check_options(opts: dict[str, Any]) -> None:
     _check_choice("transform_units", opts["transform_units"], ("fapu", "model"), "D4")
     _check_choice("highlevel_amplitude", opts["highlevel_amplitude"], ("raw", "unit"), "D5")
     _check_choice("range_check", opts["range_check"], _val.RANGE_CHECK, "D10")
+    _check_choice("backend", opts["backend"], BACKENDS, "issue 5: compiled kernel or numpy GEMMs")
     if opts["mirror"] not in (False, True, "lr", "io"):
         raise ValidationError(f"mirror must be False, True, 'lr' or 'io', not {opts['mirror']!r} (D7)")
 
@@ -138,7 +141,8 @@ def _check_missing_fapu(plan: _Plan, amp: np.ndarray) -> None:
 
 def _defaults(**kw: Any) -> dict[str, Any]:
     opts = {"unmasked": "hold", "beyond": "extrapolate", "table_units": "fapu", "transform_units": "fapu",
-            "highlevel_amplitude": "raw", "mirror": False, "range_check": "default", "strict_bifs": False}
+            "highlevel_amplitude": "raw", "mirror": False, "range_check": "default", "strict_bifs": False,
+            "backend": "auto"}
     unknown = set(kw) - set(opts)
     if unknown:
         raise TypeError(f"unknown decode option(s): {', '.join(sorted(unknown))}")
@@ -193,7 +197,7 @@ def decode_iter(model: FaceModel, stream: FapStream | Iterable[FapStream] | None
         stop = min(total, start + chunk)
         chunk_diags = diags if first else []
         anim = plan.run(amp[start:stop], stream.frame_numbers[start:stop], times[start:stop], stream.fps,
-                        chunk_diags, exact=exact)
+                        chunk_diags, exact=exact, backend=opts["backend"])
         anim.meta = dict(meta, chunk_start=start)
         yield anim
         first = False
@@ -255,7 +259,7 @@ def _decode_pieces(model: FaceModel, pieces: Iterable[FapStream], chunk: int, ex
         for a in range(0, max(t, 1), chunk):
             b = min(t, a + chunk)
             anim = plan.run(amp[a:b], piece.frame_numbers[a:b], times[a:b], piece.fps, diags if a == 0 else [],
-                            exact=exact)
+                            exact=exact, backend=opts["backend"])
             anim.meta = dict(meta, chunk_start=start + a)
             yield anim
         start += t
@@ -267,7 +271,7 @@ def _decode_pieces(model: FaceModel, pieces: Iterable[FapStream], chunk: int, ex
 def decode(model: FaceModel, stream: FapStream | None = None, *, unmasked: str = "hold",
            beyond: str = "extrapolate", table_units: str = "fapu", transform_units: str = "fapu",
            highlevel_amplitude: str = "raw", mirror: bool | str = False, range_check: str = "default",
-           strict_bifs: bool = False, exact: bool = True) -> Animation:
+           strict_bifs: bool = False, exact: bool = True, backend: str = "auto") -> Animation:
     """Decode ``stream`` on ``model`` (see the module docstring and DECISIONS.md D3–D7, D9–D11, D16, D17).
 
     ``stream=None`` decodes the scene's FAP node as one frame (D17).  Returns an :class:`Animation` with
@@ -275,7 +279,7 @@ def decode(model: FaceModel, stream: FapStream | None = None, *, unmasked: str =
     """
     opts = dict(unmasked=unmasked, beyond=beyond, table_units=table_units, transform_units=transform_units,
                 highlevel_amplitude=highlevel_amplitude, mirror=mirror, range_check=range_check,
-                strict_bifs=strict_bifs)
+                strict_bifs=strict_bifs, backend=backend)
     n = stream.n_frames if stream is not None else 1
     chunks = list(decode_iter(model, stream, chunk=max(n, 1), exact=exact, **opts))
     return chunks[0] if len(chunks) == 1 else concat_animations(chunks)

@@ -73,12 +73,17 @@ class _CoordPlan:
                         deltas=(ct.disp[j] * self.scale[j]).astype(np.float32))
             for j in range(n_t)]
         self._clip0 = np.clip(0.0, self.lo, self.hi) if n_t else np.zeros(0)
+        self._two: np.ndarray | None = None
 
     def lengths(self, amp: np.ndarray) -> np.ndarray:
         """ℓ (T, n_t) float64 for channel amplitudes amp (T, N_CHANNELS + 1) (D3, D5)."""
         lo, hi, c0 = self.lo, self.hi, self._clip0
         out = np.clip(amp[:, self.ch0], lo, hi) - c0
-        out += np.clip(amp[:, self.ch1], lo, hi) - c0
+        if self._two is None:
+            self._two = np.nonzero(self.ch1 != _NO_CH)[0]     # targets driven by two channels (FAP 1/2, D5)
+        two = self._two
+        if two.size:                                         # the other targets' second term is exactly 0
+            out[:, two] += np.clip(amp[:, self.ch1[two]], lo[two], hi[two]) - c0[two]
         return out
 
 
@@ -106,8 +111,7 @@ class _Plan:
             else:
                 lin, off = model.instance_affine(m)
             neutral = (cp.neutral @ lin.T + off).astype(np.float32)
-            self.inst.append({"animated": animated, "neutral": neutral,
-                              "blocks": _blocks(cp, lin, neutral)})
+            self.inst.append({"animated": animated, "neutral": neutral, "lin": lin})
         self._deform: list[_DeformCoord] | None = None
         self._neutral_affine: list[tuple[np.ndarray, np.ndarray]] | None = None
         self._static_affine = [None if d["animated"] else model.instance_affine(m)
@@ -200,6 +204,23 @@ class _Plan:
             out.append(by_node[key])
         return out
 
+    def blocks(self, mi: int) -> list[tuple[int, int, np.ndarray, np.ndarray]]:
+        """The GEMM column blocks of mesh instance ``mi`` (numpy backend), built on first use."""
+        d = self.inst[mi]
+        if "blocks" not in d:
+            d["blocks"] = _blocks(self.coords[self.model.meshes[mi].coord], d["lin"], d["neutral"])
+        return d["blocks"]
+
+    def kernel_data(self, mi: int):
+        """The compiled kernel's layout for mesh instance ``mi`` (``backend="kernel"``), built on first use."""
+        d = self.inst[mi]
+        if "kernel" not in d:
+            from .kernel import KernelData
+
+            cp = self.coords[self.model.meshes[mi].coord]
+            d["kernel"] = KernelData(cp.target_indices, cp.target_disp, d["lin"], d["neutral"])
+        return d["kernel"]
+
     def _fill_points(self, flat: np.ndarray, w32: np.ndarray, blocks) -> None:
         """flat (T, 3N) float32 output ← [W 1] @ [B; neutral], block by block, SUB_CHUNK frames at a time.
 
@@ -221,7 +242,16 @@ class _Plan:
 
     # ---------------------------------------------------------------- one chunk
     def run(self, amp: np.ndarray, frame_numbers: np.ndarray, times: np.ndarray, fps: float,
-            diags: list[Diagnostic], exact: bool = True) -> Animation:
+            diags: list[Diagnostic], exact: bool = True, backend: str = "auto") -> Animation:
+        """Decode one chunk of channel amplitudes amp (T, N_CHANNELS + 1).  ``backend``: "kernel" (the compiled
+        kernel, :mod:`mpeg4fa.animate.kernel`), "numpy" (float32 GEMMs) or "auto" (the kernel when built)."""
+        from . import kernel as _kernel
+
+        if backend == "kernel" and not _kernel.available():
+            from ..errors import UnsupportedError
+
+            raise UnsupportedError(f"backend='kernel': {_kernel.unavailable_reason()}; use backend='numpy'")
+        use_kernel = backend == "kernel" or (backend == "auto" and _kernel.available())
         model = self.model
         t = amp.shape[0]
         fields = self.transform_fields(amp, frame_numbers, diags)
@@ -248,7 +278,10 @@ class _Plan:
             d = self.inst[mi]
             n = cp.neutral.shape[0]
             pts = np.empty((t, n, 3), np.float32)
-            self._fill_points(pts.reshape(t, 3 * n), w32[m.coord], d["blocks"])
+            if use_kernel:
+                self.kernel_data(mi).fill(pts.reshape(t, 3 * n), w32[m.coord])
+            else:
+                self._fill_points(pts.reshape(t, 3 * n), w32[m.coord], self.blocks(mi))
             if d["animated"]:
                 lin, off = chain_affine(m.chain)
                 _apply_affine(pts, lin, off)

@@ -29,6 +29,11 @@ def fill(mask: np.ndarray, values: np.ndarray, frame_numbers: np.ndarray, policy
     t, c = v.shape
     if policy == "zero" or t == 0:
         return v
+    gaps = ~mask.all(axis=0)                       # columns transmitted in every frame need no filling
+    if not gaps.all():
+        if gaps.any():
+            v[:, gaps] = fill(mask[:, gaps], v[:, gaps], frame_numbers, policy)
+        return v
     rows = np.arange(t)[:, None]
     cols = np.arange(c)[None, :]
     prev = np.maximum.accumulate(np.where(mask, rows, -1), axis=0)

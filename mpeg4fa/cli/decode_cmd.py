@@ -73,13 +73,15 @@ def _token_columns(diags, stream_path) -> None:
 @click.option("--chunk", type=click.IntRange(1), default=1024, show_default=True,
               help="Frames decoded per chunk (memory does not grow with the stream).")
 @click.option("--no-exact", is_flag=True, help="Skip the morph-target form (npz only needs baked points).")
+@click.option("--backend", type=click.Choice(["auto", "kernel", "numpy"]), default="auto", show_default=True,
+              help="Batch geometry: the compiled kernel (auto: when built) or numpy GEMMs; same results.")
 @export_options(with_format=False)
 @json_option
 @click.option("--progress/--no-progress", "show_progress", default=True, help="Progress bar on stderr.")
 @click.option("-q", "--quiet", is_flag=True, help="Do not print warnings.")
 def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, transform_units, highlevel_amplitude,
            mirror, fapu, face, fit, range_check, v20_divisor, strict_bifs, displacement_order, scene_format,
-           lenient, chunk, no_exact, bake, max_targets, usd_skel, audio, meters_per_unit, as_json, show_progress,
+           lenient, chunk, no_exact, backend, bake, max_targets, usd_skel, audio, meters_per_unit, as_json, show_progress,
            quiet):
     """Decode STREAM (.fap) on a face model and write meshes per frame (NPZ layout: docs/decoder.md).
 
@@ -95,7 +97,7 @@ def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, trans
                        scene_format=scene_format, strict_bifs=strict_bifs)
     opts = dict(unmasked=unmasked, beyond=beyond, table_units=table_units, transform_units=transform_units,
                 highlevel_amplitude=highlevel_amplitude, mirror=_mirror(mirror), range_check=range_check,
-                strict_bifs=strict_bifs)
+                strict_bifs=strict_bifs, backend=backend)
     diags = []
     streaming = (stream is not None and fmt_entry.name == "npz" and unmasked != "interpolate"
                  and mirror == "off")

@@ -1,0 +1,158 @@
+"""The compiled batch-decode kernel (``_fill.c``): loading, per-instance layout and the threaded call.
+
+``decode(..., backend="auto")`` uses it when the C library was built at install time (a C compiler is needed
+then, nothing at run time); otherwise, or with ``backend="numpy"``, the float32 GEMM path of
+:mod:`mpeg4fa.animate.plan` runs.  Both compute D3's  p_v(t) = p_v + Σ_j s_f·ℓ_j(P_t)·D_j,v  (D9: static
+Transform chains folded into p and D) and agree to float32 rounding (tests/test_decode_kernel.py).
+
+The kernel takes 16 frames as SIMD lanes and, per vertex, accumulates the (target, displacement) pairs that
+move it — the tables' non-zeros, no dense basis — writing each output element once.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: must equal MPEG4FA_FILL_VERSION in _fill.c (a stale build is not used)
+KERNEL_VERSION = 4
+LANES = 16
+
+_lib: Any = None
+_lib_error: str | None = None
+_pool: ThreadPoolExecutor | None = None
+
+
+def _candidates() -> list[Path]:
+    """Where the built library may be: next to this module (installed package), else in an installed copy of
+    mpeg4fa on sys.path (running from a source checkout whose wheel is installed in the venv)."""
+    here = Path(__file__).resolve().parent
+    dirs = [here] + [Path(p) / "mpeg4fa" / "animate" for p in sys.path if p and "site-packages" in p]
+    out = []
+    for d in dirs:
+        out += sorted(d.glob("_fill*.so")) + sorted(d.glob("_fill*.pyd")) + sorted(d.glob("_fill*.dylib"))
+    return out
+
+
+def load() -> Any:
+    """The ctypes library, or None (reason in :func:`unavailable_reason`).  ``MPEG4FA_KERNEL=0`` disables it."""
+    global _lib, _lib_error
+    if _lib is not None or _lib_error is not None:
+        return _lib
+    if os.environ.get("MPEG4FA_KERNEL", "1") == "0":
+        _lib_error = "disabled by MPEG4FA_KERNEL=0"
+        return None
+    found = _candidates()
+    if not found:
+        _lib_error = "the C kernel was not built (no C compiler when mpeg4fa was installed)"
+        return None
+    for path in found:
+        try:
+            lib = ctypes.CDLL(str(path))
+            lib.mpeg4fa_fill_version.restype = ctypes.c_int64
+            if lib.mpeg4fa_fill_version() != KERNEL_VERSION or lib.mpeg4fa_fill_lanes() != LANES:
+                _lib_error = f"{path} is a stale build (version {lib.mpeg4fa_fill_version()})"
+                continue
+        except (OSError, AttributeError) as e:
+            _lib_error = f"{path}: {e}"
+            continue
+        p, i = ctypes.c_void_p, ctypes.c_int64
+        lib.mpeg4fa_fill.argtypes = [p, i, i, p, i, p, p, p, p, i, i, i, i]
+        lib.mpeg4fa_fill.restype = None
+        _lib, _lib_error = lib, None
+        return lib
+    return None
+
+
+def available() -> bool:
+    return load() is not None
+
+
+def unavailable_reason() -> str | None:
+    load()
+    return _lib_error
+
+
+def threads() -> int:
+    """Worker threads: ``MPEG4FA_THREADS`` or the CPUs this process may use."""
+    env = os.environ.get("MPEG4FA_THREADS")
+    if env and env.isdigit() and int(env) > 0:
+        return int(env)
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class KernelData:
+    """One mesh instance's static layout for ``mpeg4fa_fill`` (see _fill.c): per vertex the (target, D) pairs of
+    every FaceDefMesh interval that moves it, with D rotated by the instance's static linear part ``lin`` (3, 3)
+    and the neutral points (N, 3) already in the instance's output frame (D9)."""
+
+    def __init__(self, indices: list[np.ndarray], disp: list[np.ndarray], lin: np.ndarray,
+                 neutral: np.ndarray) -> None:
+        n = neutral.shape[0]
+        self.n_vertices = n
+        self.n_targets = len(indices)
+        self.neutral = np.ascontiguousarray(neutral, np.float32).reshape(-1)
+        if self.n_targets:
+            v_all = np.concatenate([np.asarray(i, np.int64) for i in indices])
+            t_all = np.repeat(np.arange(self.n_targets, dtype=np.int64), [len(i) for i in indices])
+            d_all = np.concatenate([np.asarray(d, np.float64).reshape(-1, 3) for d in disp]) @ np.asarray(lin).T
+            srt = np.lexsort((t_all, v_all))                      # vertex-major, targets in order
+            self.vt = t_all[srt].astype(np.int32)
+            self.vd = np.ascontiguousarray(d_all[srt], np.float32)
+            counts = np.bincount(v_all, minlength=n)
+        else:
+            self.vt = np.zeros(0, np.int32)
+            self.vd = np.zeros((0, 3), np.float32)
+            counts = np.zeros(n, np.int64)
+        self.vptr = np.zeros(n + 1, np.int64)
+        np.cumsum(counts, out=self.vptr[1:])
+
+    def weight_blocks(self, w32: np.ndarray) -> tuple[np.ndarray, int]:
+        """w32 (T, n_t) float32 scaled weights → (wb [n_blocks, max(n_t, 1), 16] float32, n_blocks)."""
+        t = w32.shape[0]
+        nb = (t + LANES - 1) // LANES
+        wb = np.zeros((nb * LANES, max(self.n_targets, 1)), np.float32)
+        if self.n_targets:
+            wb[:t, : self.n_targets] = w32
+        return np.ascontiguousarray(wb.reshape(nb, LANES, -1).transpose(0, 2, 1)), nb
+
+    def fill(self, flat: np.ndarray, w32: np.ndarray, n_threads: int | None = None) -> None:
+        """flat (T, 3N) float32 (rows may be strided, columns contiguous) ← neutral + Σ w·D for every frame;
+        w32 (T, n_t) the scaled weights s_f·ℓ_j(P_t) in the plan's target order."""
+        lib = load()
+        if lib is None:
+            raise RuntimeError(unavailable_reason())
+        t = flat.shape[0]
+        if t == 0:
+            return
+        if flat.dtype != np.float32 or flat.shape[1] != 3 * self.n_vertices or (t > 1 and flat.strides[1] != 4) \
+                or flat.strides[0] % 4:
+            raise ValueError("output must be (T, 3N) float32 with contiguous rows")
+        wb, nb = self.weight_blocks(np.asarray(w32, np.float32))
+        ldo = flat.strides[0] // 4
+        ptr = ctypes.c_void_p
+        args = (ptr(wb.ctypes.data), max(self.n_targets, 1), ptr(self.neutral.ctypes.data),
+                ptr(self.vptr.ctypes.data), ptr(self.vt.ctypes.data), ptr(self.vd.ctypes.data))
+        n_th = max(1, min(n_threads or threads(), nb))
+        bounds = np.linspace(0, nb, n_th + 1).round().astype(np.int64)
+        out_p = ptr(flat.ctypes.data)
+
+        def work(k: int) -> None:
+            lib.mpeg4fa_fill(out_p, ldo, t, *args, 0, self.n_vertices, int(bounds[k]), int(bounds[k + 1]))
+
+        if n_th == 1:
+            work(0)
+            return
+        global _pool
+        if _pool is None or _pool._max_workers < n_th:  # noqa: SLF001
+            _pool = ThreadPoolExecutor(max_workers=n_th, thread_name_prefix="mpeg4fa-fill")
+        list(_pool.map(work, range(n_th)))

@@ -1,0 +1,168 @@
+"""The compiled batch kernel (mpeg4fa/animate/_fill.c) against the numpy GEMM path and an independent sum (D3, D9).
+
+The kernel is built at install time when a C compiler is present.  Without it these tests skip with the reason,
+unless ``MPEG4FA_REQUIRE_KERNEL=1`` (set by .ci/run), where a missing kernel is a failure.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from mpeg4fa import decode, load_model, spec
+from mpeg4fa.animate import kernel
+from mpeg4fa.animate.reference import ell
+from mpeg4fa.errors import UnsupportedError, ValidationError
+from mpeg4fa.fap.stream import FapStream
+from mpeg4fa.model import FaceModel
+from mpeg4fa.model.build import (D1_POINTS, face_def_mesh, face_def_tables, face_scene, feature_points_array,
+                                 indexed_face_set, shape, synthetic_face, transform)
+
+if not kernel.available():
+    if os.environ.get("MPEG4FA_REQUIRE_KERNEL") == "1":
+        raise RuntimeError(f"MPEG4FA_REQUIRE_KERNEL=1 but {kernel.unavailable_reason()}")
+    pytest.skip(f"compiled kernel not available: {kernel.unavailable_reason()}", allow_module_level=True)
+
+HS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def _stream(rng, t, faps=range(3, 69), lo=-900, hi=900):
+    s = FapStream.empty(t, 25.0)
+    for f in faps:
+        s.set_fap(f, rng.integers(lo, hi, t).astype(float))
+    return s
+
+
+def _independent(scene_tables, neutral, stream, fapu_scale):
+    """Σ over tables of s_f·ℓ_j(P)·D_j written here from the FaceDefMesh fields (D3), float64."""
+    t = stream.n_frames
+    out = np.broadcast_to(neutral, (t,) + neutral.shape).astype(np.float64).copy()
+    for fap, borders, idx, disp in scene_tables:
+        p = stream.values[:, fap - 1].astype(np.float64)
+        d = np.asarray(disp, np.float64).reshape(len(idx), len(borders) - 1, 3)
+        n_int = len(borders) - 1
+        for j in range(n_int):
+            lo = -np.inf if j == 0 else float(borders[j])            # outer intervals extrapolate (D3)
+            hi = np.inf if j == n_int - 1 else float(borders[j + 1])
+            w = np.array([ell(float(pp), lo, hi) for pp in p]) * fapu_scale[fap]
+            out[:, idx] += w[:, None, None] * d[None, :, j]
+    return out
+
+
+@pytest.mark.parametrize("t", [1, 15, 16, 17, 40])
+def test_kernel_equals_an_independent_sum_for_any_frame_count(t):
+    # frame counts around the 16-lane block size (the last block is partial; rows beyond T are never written)
+    rng = np.random.default_rng(t)
+    scene = synthetic_face(300, faps=(3, 4, 19, 31, 48), intervals=4, region=0.3, seed=t)
+    model = FaceModel.from_scene(scene)
+    stream = _stream(rng, t, faps=(3, 4, 19, 31, 48))
+    tabs = []
+    for tab in scene.find("FaceDefTables"):
+        fap = int(tab.fields["fapID"])
+        for m in tab.fields["faceDefMesh"]:
+            tabs.append((fap, m.fields["intervalBorders"], m.fields["coordIndex"], m.fields["displacements"]))
+    scale = {f: spec.AU if spec.fap(f).units == "AU" else model.fapu[spec.fap(f).units + "0"] / 1024.0
+             for f in (3, 4, 19, 31, 48)}
+    want = _independent(tabs, model.coords[0].neutral, stream, scale)
+    got = decode(model, stream, backend="kernel", range_check="lenient").meshes[0].points
+    assert got.shape == want.shape and got.dtype == np.float32
+    np.testing.assert_allclose(got, want, atol=2e-5, rtol=1e-5)
+
+
+def test_kernel_equals_numpy_on_the_default_model_with_transforms():
+    # the default model has animated chains (jaw, eyes, head) and several meshes; every FAP at random values
+    model = load_model()
+    stream = _stream(np.random.default_rng(5), 37, lo=-500, hi=500)
+    a = decode(model, stream, backend="kernel", range_check="lenient", exact=False)
+    b = decode(model, stream, backend="numpy", range_check="lenient", exact=False)
+    assert len(a.meshes) == len(b.meshes) > 1
+    for ma, mb in zip(a.meshes, b.meshes):
+        np.testing.assert_allclose(ma.points, mb.points, atol=2e-5, rtol=1e-5)
+
+
+def test_static_rotated_transform_is_folded_into_the_kernel_data():
+    # D9: a mesh under a static rotation/scale: displacements are rotated with the points
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], float)
+    ifs = indexed_face_set(pts, [0, 1, 2, -1, 1, 3, 2, -1], def_name="Skin")
+    tab = face_def_tables(31, meshes=[face_def_mesh(ifs, [0, 1000], [1, 3], [[0, 1, 0], [0, 0, 1]])])
+    root = transform([shape(ifs)], rotation=(0, 0, 1, np.pi / 2), scale=(2, 2, 2), translation=(5, 0, 0))
+    model = FaceModel.from_scene(face_scene(feature_points_array(D1_POINTS), [tab], [root]))
+    s = FapStream.empty(3)
+    s.set_fap(31, [0.0, 512.0, 1024.0])
+    got = decode(model, s, backend="kernel", range_check="lenient").meshes[0].points
+    u = model.fapu["ENS0"] / 1024.0
+    # rotation by 90° about z: (x, y, z) → (−y, x, z), then ×2, then +(5, 0, 0)
+    for k, p in enumerate([0.0, 512.0, 1024.0]):
+        v1 = pts[1] + p * u * np.array([0, 1, 0])
+        v3 = pts[3] + p * u * np.array([0, 0, 1])
+        for v, local in ((1, v1), (3, v3)):
+            want = 2 * np.array([-local[1], local[0], local[2]]) + [5, 0, 0]
+            np.testing.assert_allclose(got[k, v], want, atol=1e-5)
+
+
+@HS
+@given(seed=st.integers(0, 10_000), t=st.integers(1, 70), n_threads=st.integers(1, 4))
+def test_threads_and_blocks_give_identical_results(seed, t, n_threads):
+    # each output element is computed by the same sequence of float32 operations whatever the thread split
+    model = FaceModel.from_scene(synthetic_face(200, faps=(3, 5, 6), region=0.5, seed=seed % 5))
+    stream = _stream(np.random.default_rng(seed), t, faps=(3, 5, 6))
+    pl = model._cache.get(("plan", "extrapolate", "fapu", "fapu"))
+    if pl is None:
+        decode(model, FapStream.empty(1), backend="kernel")
+        pl = model._cache[("plan", "extrapolate", "fapu", "fapu")]
+    kd = pl.kernel_data(0)
+    cp = pl.coords[0]
+    from mpeg4fa.animate.decoder import _defaults, prepare
+
+    amp, _ = prepare(model, stream, _defaults(range_check="lenient"))
+    w = (cp.lengths(amp) * cp.scale).astype(np.float32)
+    one = np.full((t, 3 * 200), np.nan, np.float32)
+    many = np.full((t, 3 * 200), np.nan, np.float32)
+    kd.fill(one, w, 1)
+    kd.fill(many, w, n_threads)
+    assert np.isfinite(one).all()
+    np.testing.assert_array_equal(one, many)
+    # and the same numbers as a float64 sum over the (vertex, target) pairs, written here
+    want = np.tile(cp.neutral.reshape(-1), (t, 1)).astype(np.float64)
+    for j, (idx, d) in enumerate(zip(cp.target_indices, cp.target_disp)):
+        for c in range(3):
+            want[:, 3 * idx + c] += w[:, j:j + 1].astype(np.float64) * d[None, :, c]
+    np.testing.assert_allclose(one, want, atol=1e-5)
+
+
+def test_strided_rows_write_only_their_columns():
+    model = FaceModel.from_scene(synthetic_face(100, faps=(3,), region=1.0))
+    decode(model, FapStream.empty(1), backend="kernel")
+    pl = model._cache[("plan", "extrapolate", "fapu", "fapu")]
+    kd = pl.kernel_data(0)
+    big = np.full((20, 3 * 100 + 7), -1.0, np.float32)
+    w = np.linspace(-1, 1, 20 * pl.coords[0].n_t, dtype=np.float32).reshape(20, -1)
+    kd.fill(big[:, 3:3 + 300], w)
+    assert (big[:, :3] == -1).all() and (big[:, 303:] == -1).all() and np.isfinite(big).all()
+    with pytest.raises(ValueError, match="contiguous rows"):
+        kd.fill(np.zeros((20, 30), np.float32), w)
+
+
+def test_backend_option_is_checked_and_a_missing_kernel_is_reported(monkeypatch):
+    model = FaceModel.from_scene(synthetic_face(50, faps=(3,)))
+    with pytest.raises(ValidationError, match="backend must be one of"):
+        decode(model, FapStream.empty(1), backend="gpu")
+    monkeypatch.setattr(kernel, "_lib", None)
+    monkeypatch.setattr(kernel, "_lib_error", "the C kernel was not built (test)")
+    with pytest.raises(UnsupportedError, match="not built .test.; use backend='numpy'"):
+        decode(model, FapStream.empty(1), backend="kernel")
+    # auto falls back to numpy with the same result as an explicit numpy decode
+    s = _stream(np.random.default_rng(1), 5, faps=(3,))
+    a = decode(model, s, range_check="lenient")
+    b = decode(model, s, backend="numpy", range_check="lenient")
+    np.testing.assert_array_equal(a.meshes[0].points, b.meshes[0].points)
+
+
+def test_thread_count_from_the_environment(monkeypatch):
+    monkeypatch.setenv("MPEG4FA_THREADS", "3")
+    assert kernel.threads() == 3
+    monkeypatch.setenv("MPEG4FA_THREADS", "zero")
+    assert kernel.threads() >= 1
