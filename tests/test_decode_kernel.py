@@ -125,6 +125,10 @@ def test_threads_and_blocks_give_identical_results(seed, t, n_threads):
     kd.fill(many, w, n_threads)
     assert np.isfinite(one).all()
     np.testing.assert_array_equal(one, many)
+    # weights computed in the kernel's threads from the amplitudes (float32) ≈ the numpy weights
+    from_amp = np.full((t, 3 * 200), np.nan, np.float32)
+    kd.fill_amp(from_amp, amp, n_threads)
+    np.testing.assert_allclose(from_amp, one, atol=2e-6, rtol=1e-6)
     # and the same numbers as a float64 sum over the (vertex, target) pairs, written here
     want = np.tile(cp.neutral.reshape(-1), (t, 1)).astype(np.float64)
     for j, (idx, d) in enumerate(zip(cp.target_indices, cp.target_disp)):

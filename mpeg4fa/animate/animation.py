@@ -17,6 +17,8 @@ Two views of the same motion:
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,16 +45,36 @@ class MorphTarget:
     deltas: np.ndarray
 
 
-@dataclass(eq=False)
 class DeformedCoord:
     """One Coordinate node (shared by every IndexedFaceSet instance that USEs it).
 
     neutral: (N, 3) float32 local neutral points; targets: morph targets; weights: (T, len(targets)) float64.
+    ``weights_fn`` (optional): computes the weights when first read (the batch kernel does not need them).
     """
 
-    neutral: np.ndarray
-    targets: list[MorphTarget] = field(default_factory=list)
-    weights: np.ndarray | None = None
+    __slots__ = ("neutral", "targets", "_weights", "_weights_fn")
+
+    def __init__(self, neutral: np.ndarray, targets: list[MorphTarget] | None = None,
+                 weights: np.ndarray | None = None, *, weights_fn: Callable[[], np.ndarray] | None = None) -> None:
+        self.neutral = neutral
+        self.targets = [] if targets is None else targets
+        self._weights = weights
+        self._weights_fn = weights_fn if weights is None else None
+
+    @property
+    def weights(self) -> np.ndarray | None:
+        if self._weights is None and self._weights_fn is not None:
+            self._weights = self._weights_fn()
+            self._weights_fn = None
+        return self._weights
+
+    @weights.setter
+    def weights(self, value: np.ndarray | None) -> None:
+        self._weights, self._weights_fn = value, None
+
+    def __repr__(self) -> str:
+        return (f"DeformedCoord(neutral={self.neutral.shape}, targets={len(self.targets)}, "
+                f"weights={'lazy' if self._weights is None and self._weights_fn else np.shape(self._weights)})")
 
 
 @dataclass(eq=False)

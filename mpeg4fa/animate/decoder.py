@@ -307,7 +307,7 @@ def concat_animations(chunks: list[Animation]) -> Animation:
                            coord=m.coord, transform=m.transform, color=m.color, vertex_colors=m.vertex_colors,
                            texcoords=m.texcoords) for i, m in enumerate(a0.meshes)]
     coords = [DeformedCoord(neutral=dc.neutral, targets=dc.targets,
-                            weights=np.concatenate([c.coords[i].weights for c in chunks]))
+                            weights_fn=lambda i=i: np.concatenate([c.coords[i].weights for c in chunks]))
               for i, dc in enumerate(a0.coords)]
     tracks = [TransformTrack(name=tr.name, parent=tr.parent, center=tr.center, scale_orientation=tr.scale_orientation,
                              translation=np.concatenate([c.transforms[i].translation for c in chunks]),

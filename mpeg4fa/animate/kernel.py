@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 #: must equal MPEG4FA_FILL_VERSION in _fill.c (a stale build is not used)
-KERNEL_VERSION = 4
+KERNEL_VERSION = 5
 LANES = 16
 
 _lib: Any = None
@@ -65,6 +65,8 @@ def load() -> Any:
         p, i = ctypes.c_void_p, ctypes.c_int64
         lib.mpeg4fa_fill.argtypes = [p, i, i, p, i, p, p, p, p, i, i, i, i]
         lib.mpeg4fa_fill.restype = None
+        lib.mpeg4fa_fill_amp.argtypes = [p, i, i, p, i, i, p, p, p, p, p, p, p, p, p, p, p, i, i, i, i]
+        lib.mpeg4fa_fill_amp.restype = None
         _lib, _lib_error = lib, None
         return lib
     return None
@@ -96,8 +98,16 @@ class KernelData:
     and the neutral points (N, 3) already in the instance's output frame (D9)."""
 
     def __init__(self, indices: list[np.ndarray], disp: list[np.ndarray], lin: np.ndarray,
-                 neutral: np.ndarray) -> None:
+                 neutral: np.ndarray, weight_params: dict[str, np.ndarray] | None = None) -> None:
         n = neutral.shape[0]
+        # per target, for mpeg4fa_fill_amp: channels (ch1 −1: none), borders (±inf outer under "extrapolate"),
+        # c0 = clip(0, lo, hi) and the unit s_f (D3, D5)
+        self.wp = None
+        if weight_params is not None and len(indices):
+            self.wp = {"ch0": np.ascontiguousarray(weight_params["ch0"], np.int32),
+                       "ch1": np.ascontiguousarray(weight_params["ch1"], np.int32),
+                       **{k: np.ascontiguousarray(weight_params[k], np.float32)
+                          for k in ("lo", "hi", "c0", "scale")}}
         self.n_vertices = n
         self.n_targets = len(indices)
         self.neutral = np.ascontiguousarray(neutral, np.float32).reshape(-1)
@@ -125,34 +135,68 @@ class KernelData:
             wb[:t, : self.n_targets] = w32
         return np.ascontiguousarray(wb.reshape(nb, LANES, -1).transpose(0, 2, 1)), nb
 
+    def _check_out(self, flat: np.ndarray) -> None:
+        t = flat.shape[0]
+        if flat.dtype != np.float32 or flat.ndim != 2 or flat.shape[1] != 3 * self.n_vertices \
+                or (t > 1 and flat.strides[0] % 4) or (self.n_vertices and flat.strides[1] != 4):
+            raise ValueError("output must be (T, 3N) float32 with contiguous rows")
+
+    def _run(self, n_blocks: int, n_threads: int | None, call) -> None:
+        """call(k, b0, b1) for thread k's block range, on the shared pool (ctypes releases the GIL)."""
+        n_th = max(1, min(n_threads or threads(), n_blocks))
+        bounds = np.linspace(0, n_blocks, n_th + 1).round().astype(np.int64)
+        if n_th == 1:
+            call(0, 0, n_blocks)
+            return
+        global _pool
+        if _pool is None or _pool._max_workers < n_th:  # noqa: SLF001
+            _pool = ThreadPoolExecutor(max_workers=n_th, thread_name_prefix="mpeg4fa-fill")
+        list(_pool.map(lambda k: call(k, int(bounds[k]), int(bounds[k + 1])), range(n_th)))
+
     def fill(self, flat: np.ndarray, w32: np.ndarray, n_threads: int | None = None) -> None:
         """flat (T, 3N) float32 (rows may be strided, columns contiguous) ← neutral + Σ w·D for every frame;
         w32 (T, n_t) the scaled weights s_f·ℓ_j(P_t) in the plan's target order."""
         lib = load()
         if lib is None:
             raise RuntimeError(unavailable_reason())
+        self._check_out(flat)
         t = flat.shape[0]
         if t == 0:
             return
-        if flat.dtype != np.float32 or flat.shape[1] != 3 * self.n_vertices or (t > 1 and flat.strides[1] != 4) \
-                or flat.strides[0] % 4:
-            raise ValueError("output must be (T, 3N) float32 with contiguous rows")
         wb, nb = self.weight_blocks(np.asarray(w32, np.float32))
-        ldo = flat.strides[0] // 4
+        ldo = flat.strides[0] // 4 if t > 1 else 3 * self.n_vertices
         ptr = ctypes.c_void_p
         args = (ptr(wb.ctypes.data), max(self.n_targets, 1), ptr(self.neutral.ctypes.data),
                 ptr(self.vptr.ctypes.data), ptr(self.vt.ctypes.data), ptr(self.vd.ctypes.data))
-        n_th = max(1, min(n_threads or threads(), nb))
-        bounds = np.linspace(0, nb, n_th + 1).round().astype(np.int64)
         out_p = ptr(flat.ctypes.data)
+        self._run(nb, n_threads, lambda k, b0, b1: lib.mpeg4fa_fill(out_p, ldo, t, *args, 0, self.n_vertices,
+                                                                     b0, b1))
 
-        def work(k: int) -> None:
-            lib.mpeg4fa_fill(out_p, ldo, t, *args, 0, self.n_vertices, int(bounds[k]), int(bounds[k + 1]))
-
-        if n_th == 1:
-            work(0)
+    def fill_amp(self, flat: np.ndarray, amp: np.ndarray, n_threads: int | None = None) -> None:
+        """Like :meth:`fill`, with the weights computed per 16-frame block in the worker threads from the channel
+        amplitudes amp (T, N_CHANNELS + 1) (D3, D5; float32 arithmetic)."""
+        lib = load()
+        if lib is None:
+            raise RuntimeError(unavailable_reason())
+        if self.wp is None:
+            raise ValueError("no weight parameters: built without them or no targets")
+        self._check_out(flat)
+        t = flat.shape[0]
+        if t == 0:
             return
-        global _pool
-        if _pool is None or _pool._max_workers < n_th:  # noqa: SLF001
-            _pool = ThreadPoolExecutor(max_workers=n_th, thread_name_prefix="mpeg4fa-fill")
-        list(_pool.map(work, range(n_th)))
+        nb = (t + LANES - 1) // LANES
+        amp_t = np.zeros((amp.shape[1], nb * LANES), np.float32)
+        amp_t[:, :t] = amp.T
+        n_th = max(1, min(n_threads or threads(), nb))
+        scratch = np.empty((n_th, self.n_targets * LANES), np.float32)
+        ldo = flat.strides[0] // 4 if t > 1 else 3 * self.n_vertices
+        ptr = ctypes.c_void_p
+        wp = self.wp
+        pre = (ptr(amp_t.ctypes.data), nb * LANES, self.n_targets, ptr(wp["ch0"].ctypes.data),
+               ptr(wp["ch1"].ctypes.data), ptr(wp["lo"].ctypes.data), ptr(wp["hi"].ctypes.data),
+               ptr(wp["c0"].ctypes.data), ptr(wp["scale"].ctypes.data))
+        post = (ptr(self.neutral.ctypes.data), ptr(self.vptr.ctypes.data), ptr(self.vt.ctypes.data),
+                ptr(self.vd.ctypes.data))
+        out_p = ptr(flat.ctypes.data)
+        self._run(nb, n_th, lambda k, b0, b1: lib.mpeg4fa_fill_amp(out_p, ldo, t, *pre, ptr(scratch[k].ctypes.data),
+                                                                    *post, 0, self.n_vertices, b0, b1))

@@ -218,7 +218,11 @@ class _Plan:
             from .kernel import KernelData
 
             cp = self.coords[self.model.meshes[mi].coord]
-            d["kernel"] = KernelData(cp.target_indices, cp.target_disp, d["lin"], d["neutral"])
+            params = None
+            if cp.n_t:
+                params = {"ch0": cp.ch0, "ch1": np.where(cp.ch1 == _NO_CH, -1, cp.ch1), "lo": cp.lo, "hi": cp.hi,
+                          "c0": cp._clip0, "scale": cp.scale}
+            d["kernel"] = KernelData(cp.target_indices, cp.target_disp, d["lin"], d["neutral"], params)
         return d["kernel"]
 
     def _fill_points(self, flat: np.ndarray, w32: np.ndarray, blocks) -> None:
@@ -255,8 +259,13 @@ class _Plan:
         model = self.model
         t = amp.shape[0]
         fields = self.transform_fields(amp, frame_numbers, diags)
-        weights = [cp.lengths(amp) if cp.n_t else np.zeros((t, 0)) for cp in self.coords]
-        w32 = [(w * cp.scale).astype(np.float32) for w, cp in zip(weights, self.coords)]
+        # the kernel computes its weights itself (per block, in its threads); the exact form's float64
+        # weights are then computed when first read (DeformedCoord.weights)
+        weights: list[np.ndarray | None] = [None] * len(self.coords)
+        w32: list[np.ndarray | None] = [None] * len(self.coords)
+        if not use_kernel:
+            weights = [cp.lengths(amp) if cp.n_t else np.zeros((t, 0)) for cp in self.coords]
+            w32 = [(w * cp.scale).astype(np.float32) for w, cp in zip(weights, self.coords)]
         affines: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
         def chain_affine(chain: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -279,7 +288,11 @@ class _Plan:
             n = cp.neutral.shape[0]
             pts = np.empty((t, n, 3), np.float32)
             if use_kernel:
-                self.kernel_data(mi).fill(pts.reshape(t, 3 * n), w32[m.coord])
+                kd = self.kernel_data(mi)
+                if cp.n_t:
+                    kd.fill_amp(pts.reshape(t, 3 * n), amp)
+                else:
+                    pts[...] = d["neutral"]
             else:
                 self._fill_points(pts.reshape(t, 3 * n), w32[m.coord], self.blocks(mi))
             if d["animated"]:
@@ -290,7 +303,8 @@ class _Plan:
                                        texcoords=m.texcoords))
         coords = []
         if exact:
-            coords = [DeformedCoord(neutral=cp.neutral.astype(np.float32), targets=cp.targets, weights=w)
+            coords = [DeformedCoord(neutral=cp.neutral.astype(np.float32), targets=cp.targets, weights=w,
+                                    weights_fn=None if w is not None else _lazy_lengths(cp, amp, t))
                       for cp, w in zip(self.coords, weights)]
         tracks = [TransformTrack(name=tr.name, parent=tr.parent, center=tr.center.copy(),
                                  scale_orientation=tr.scale_orientation.copy(), translation=f[0], rotation=f[1],
@@ -300,6 +314,11 @@ class _Plan:
         return Animation(frame_numbers=np.asarray(frame_numbers, np.int64), times=np.asarray(times, np.float64),
                          fps=float(fps), meshes=meshes, coords=coords, transforms=tracks, warnings=diags,
                          feature_points=fp)
+
+
+def _lazy_lengths(cp: _CoordPlan, amp: np.ndarray, t: int):
+    """The exact form's weights ℓ (T, n_t) float64 of one Coordinate, computed when first read."""
+    return (lambda: cp.lengths(amp)) if cp.n_t else (lambda: np.zeros((t, 0)))
 
 
 def _apply_affine(pts: np.ndarray, lin: np.ndarray, off: np.ndarray, frames: int = 32) -> None:
