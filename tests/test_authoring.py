@@ -86,7 +86,8 @@ def test_recipes_cover_every_fap():
     rec = load_fap_recipes()
     assert sorted(rec) == list(range(3, 69))
     # mirrored recipes swap left and right feature points (spec mirror column)
-    assert rec[7]["lead"] == "2.5" and rec[7]["hat"] == ["2.7", "2.5"]
+    assert rec[7]["lead"] == "2.5" and rec[7]["partner"] == "8.4"
+    assert rec[9]["lead"] == "2.7" and rec[9]["hat"] == ["2.2", "2.7", "2.5"]
     assert rec[32]["curve"] == ["4.2", "4.4", "4.6"]
     vis, exp = load_highlevel()
     assert sorted(vis) == list(range(1, 15)) and sorted(exp) == list(range(1, 7))
@@ -302,3 +303,21 @@ def test_fold_free_envelope_on_a_grid():
     # the fall-off along the motion is now at least UNFOLD_MARGIN × |D| long (at y = 15, along x)
     row = w[q[:, 15]]
     assert np.count_nonzero((row > 1e-6) & (row < 1 - 1e-6)) >= UNFOLD_MARGIN * 10 - 1
+
+
+def test_lip_split_stays_fold_free_and_narrow_at_small_values():
+    """lipshare._split (the inner/outer share across a lip or corner): 1 on the inner contour and 0 on the
+    outer one while the motion is small (s = 1: each lead point moves exactly 1 FAPU per unit); for larger
+    displacements |D| its slope across the lip, measured here by finite differences over y = t × height, stays
+    below 1/margin per |D|, so the share alone turns no triangle over (1 + D·∇w > 0)."""
+    from mpeg4fa.authoring.lipshare import _split
+
+    height, margin = 3.0, 1.3
+    t = np.linspace(-0.5, 1.5, 4001)
+    narrow = _split(t, 0.5, height, margin)
+    assert narrow[np.argmin(np.abs(t))] == pytest.approx(1.0) and narrow[np.argmin(np.abs(t - 1))] == pytest.approx(0.0)
+    for dn in (0.5, 2.0, 8.0, 16.0):
+        p = _split(t, dn, height, margin)
+        assert ((p >= 0) & (p <= 1)).all() and (np.diff(p) <= 1e-12).all()
+        slope = np.max(np.abs(np.diff(p) / np.diff(t * height)))
+        assert slope * dn <= 1.0 / margin, (dn, slope * dn)

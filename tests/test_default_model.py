@@ -231,16 +231,12 @@ def test_model_regenerates_identically(tmp_path):
 _HALF_FAPU = {"IRISD": 512.0, "MNS": 512.0, "MW": 256.0, "ES": 256.0, "ENS": 256.0, "AU": 20000.0}
 
 
-# the lip-corner FAPs keep their narrow partition-of-unity weights (used together with their inner/outer
-# partner in the visemes and expressions); see docs/model.md
-_LIP_CORNERS = {6, 7, 12, 13, 53, 54, 59, 60}
-
-
 def test_no_triangle_turns_over_at_half_a_fapu(model):
-    """Every FAP but the lip-corner ones, alone at ± half a FAPU distance (or its documented bound), leaves
-    every triangle of every mesh facing the way it faced (normal · neutral normal > 0): the fall-offs are wide
-    enough for the motion (jaw, chin, brows, cheeks, nose, ears, eyelids, head, and the mid-lip FAPs 4, 5,
-    8–11, 51, 52, 55–58 through their shared lip weights)."""
+    """Every FAP alone at ± half a FAPU distance (or its documented bound) leaves every triangle of every
+    mesh facing the way it faced (normal · neutral normal > 0): the fall-offs are wide enough for the motion
+    (jaw, chin, brows, cheeks, nose, ears, eyelids, head, the mid-lip FAPs 4, 5, 8–11, 51, 52, 55–58 through
+    their shared lip weights and the lip-corner FAPs 6, 7, 12, 13, 53, 54, 59, 60 through their shared
+    corner weights)."""
     neutral = _deform(model, {})
     faces = [np.asarray(m.faces, np.int64) for m in model.meshes]
 
@@ -250,7 +246,7 @@ def test_no_triangle_turns_over_at_half_a_fapu(model):
     n0 = [normals(P, F) for P, F in zip(neutral, faces)]
     bad = {}
     for f in spec.faps()[2:]:
-        if not model.has_table(f.id) or f.id in _LIP_CORNERS:
+        if not model.has_table(f.id):
             continue
         amp = min(_HALF_FAPU[f.units], f.documented_range[1])
         for sign in ((1.0,) if f.unidirectional else (1.0, -1.0)):
@@ -283,3 +279,48 @@ def test_equal_lip_values_move_the_lip_once(model, fp_where, group, lead):
         assert 0.85 * abs(P) * mns < abs(along) < 1.2 * abs(P) * mns, (P, along)
         most = float(np.max(np.linalg.norm(moved[skin] - neutral[skin], axis=1)))
         assert most < 1.2 * abs(P) * mns, (P, most / (abs(P) * mns))
+
+
+@pytest.mark.parametrize("inner,outer,label", [(6, 53, "2.4"), (7, 54, "2.5"), (12, 59, "2.4"), (13, 60, "2.5")])
+def test_a_mouth_corner_moves_once_with_its_inner_and_outer_fap(model, fp_where, inner, outer, label):
+    """The inner (2.4/2.5) and outer (8.3/8.4) corner points lie about a millimetre apart; their FAPs share
+    one corner weight: the two at the same value P move the corner point by about P × FAPU along the FAP's
+    direction and no skin vertex by much more (no spike), and each alone still moves its own point the
+    documented way by more than the validator's 0.2 P × FAPU (MOT002)."""
+    f = spec.fap(inner)
+    unit = model.fapu[f.units + "0"] / 1024.0
+    d = np.asarray(f.direction)
+    neutral = _deform(model, {})
+    skin = max(range(len(neutral)), key=lambda i: len(neutral[i]))
+    own_outer = spec.fap(outer).fdp_point
+    for P in (-200.0, -60.0, 60.0, 200.0):
+        both = _deform(model, {inner: P, outer: P})
+        along = float((_fp(both, fp_where, label) - _fp(neutral, fp_where, label)) @ d) * np.sign(P)
+        assert 0.85 * abs(P) * unit < along < 1.15 * abs(P) * unit, (P, along / (abs(P) * unit))
+        most = float(np.max(np.linalg.norm(both[skin] - neutral[skin], axis=1)))
+        assert most < 1.25 * abs(P) * unit, (P, most / (abs(P) * unit))
+        for fap_id, lab in ((inner, label), (outer, own_outer)):
+            alone = _deform(model, {fap_id: P})
+            a1 = float((_fp(alone, fp_where, lab) - _fp(neutral, fp_where, lab)) @ d) * np.sign(P)
+            assert a1 > 0.2 * abs(P) * unit, (fap_id, P)
+
+
+@pytest.mark.parametrize("fap_id", [4, 8, 9, 51, 55, 56])
+def test_a_pressed_upper_lip_pushes_the_lower_lip(model, fp_where, fap_id):
+    """Upper-lip FAPs pressed into the lower lip (positive values; the neutral lips touch, MPEG4-FBA.md §4.3)
+    compress both lips beyond contact (24 units): at P = 512 the lead point still goes down by more than
+    0.2 P × MNS (MOT002's bound), yet no inner-lip pair (2.2/2.3, 2.6/2.8, 2.7/2.9) ends crossed by more than
+    2 % of MNS0 (MOT006's tolerance); below contact (P = 20) the lower lip does not move."""
+    mns0 = model.fapu["MNS0"]
+    mns = mns0 / 1024.0
+    lead = spec.fap(fap_id).fdp_point
+    neutral = _deform(model, {})
+    pressed = _deform(model, {fap_id: 512.0})
+    down = _fp(neutral, fp_where, lead)[1] - _fp(pressed, fp_where, lead)[1]
+    assert down > 0.2 * 512 * mns, down
+    for up, low in (("2.2", "2.3"), ("2.6", "2.8"), ("2.7", "2.9")):
+        gap = _fp(pressed, fp_where, up)[1] - _fp(pressed, fp_where, low)[1]
+        assert gap > -0.02 * mns0, (up, low, gap)
+    light = _deform(model, {fap_id: 20.0})
+    for low in ("2.3", "2.8", "2.9"):
+        assert np.linalg.norm(_fp(light, fp_where, low) - _fp(neutral, fp_where, low)) < 1e-3, low

@@ -22,6 +22,7 @@ import numpy as np
 from .. import spec
 from ..errors import ValidationError
 from . import weights as W
+from .paths import _direction, _path, _rot_many, rotation_matrix  # noqa: F401  (rotation_matrix: tables.py)
 from .recipes import length
 from .rig import Rig, SkinGeometry
 
@@ -33,8 +34,6 @@ UNFOLD_ITERATIONS = 400
 UNFOLD_MARGIN = 1.3
 #: ... and across it at least this many times (a round patch rather than a narrow tongue of skin)
 UNFOLD_ROUND = 0.8
-#: shared lip groups: the hats along the lip contour are at least this many times |D| wide (Gaussian width)
-LIP_HAT_WIDEN = 0.5
 
 
 @dataclass
@@ -50,71 +49,6 @@ class Effect:
     meshes: list[MeshMotion] = field(default_factory=list)
     transforms: list[tuple[str, int, np.ndarray]] = field(default_factory=list)
     borders: tuple[int, ...] = ()
-
-
-def rotation_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
-    axis = np.asarray(axis, float)
-    axis = axis / np.linalg.norm(axis)
-    x, y, z = axis
-    c, s = np.cos(angle), np.sin(angle)
-    C = 1 - c
-    return np.array([[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
-                     [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
-                     [z * x * C - y * s, z * y * C + x * s, c + z * z * C]])
-
-
-def _rot_many(P: np.ndarray, centre: np.ndarray, axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Rotate each point about ``centre``/``axis`` by its own angle (Rodrigues), (K, 3)."""
-    k = np.asarray(axis, float) / np.linalg.norm(axis)
-    v = P - centre
-    c = np.cos(angles)[:, None]
-    s = np.sin(angles)[:, None]
-    return centre + v * c + np.cross(k, v) * s + k * (v @ k)[:, None] * (1 - c)
-
-
-def _direction(recipe: dict[str, Any], fap: int) -> np.ndarray:
-    d = recipe.get("direction")
-    if d is None or isinstance(d, str):
-        vec = spec.fap(fap).direction if d is None else {
-            "up": (0, 1, 0), "down": (0, -1, 0), "left": (1, 0, 0), "right": (-1, 0, 0), "forward": (0, 0, 1),
-            "back": (0, 0, -1)}.get(d)
-        if vec is None:
-            raise ValidationError(f"FAP {fap}: recipe needs a direction vector")
-        return np.asarray(vec, float)
-    v = np.asarray(d, float)
-    if v.shape != (3,) or not np.isfinite(v).all() or np.linalg.norm(v) == 0:
-        raise ValidationError(f"FAP {fap}: direction must be a non-zero [x, y, z]")
-    return v / np.linalg.norm(v)
-
-
-def _path(recipe: dict[str, Any], fap: int, fapu_f: float) -> Callable[[float], np.ndarray]:
-    """G(a): the lead point's displacement (model units) at amplitude a, from ``direction`` and the optional
-    non-linear ``segments`` (each: ``to`` = FAP value where it ends, ``direction``, ``scale``)."""
-    d0 = _direction(recipe, fap) * float(recipe.get("amplitude", 1.0))
-    segs = recipe.get("segments", [])
-    if not segs:
-        return lambda a: d0 * a
-    pieces = []          # (start a, end a, slope vector) for a >= 0 side
-    start = 0.0
-    for seg in segs:
-        end = float(seg["to"]) * fapu_f
-        dv = _direction({"direction": seg.get("direction", recipe.get("direction"))}, fap)
-        pieces.append((start, end, dv * float(seg.get("scale", 1.0)) * float(recipe.get("amplitude", 1.0))))
-        start = end
-    last = pieces[-1][2]
-
-    def g(a: float) -> np.ndarray:
-        if a <= 0:
-            return d0 * a
-        out = np.zeros(3)
-        for lo, hi, sl in pieces:
-            if a > lo:
-                out += sl * (min(a, hi) - lo)
-        if a > pieces[-1][1]:
-            out += last * (a - pieces[-1][1])
-        return out
-
-    return g
 
 
 class EffectBuilder:
@@ -362,6 +296,8 @@ class EffectBuilder:
             f = spec.fap(fap)
             lo, hi = f.documented_range
             inner = {int(s["to"]) for s in r.get("segments", [])}
+            if "press_from" in r:       # shared lips: the other lip is pushed from there on (lipshare)
+                inner.add(int(r["press_from"]))
             if graded:
                 c = int(check_amplitude(fap))
                 inner |= {v for v in (c // 4, c, -c // 4, -c) if lo < v < hi}
@@ -429,7 +365,8 @@ class EffectBuilder:
     def _k_lip(self, r: dict[str, Any]) -> Effect:
         """Lip FAPs: the lip band between the inner and outer contour carries a vertical profile (inner FAPs
         move the lip edge, outer FAPs the vermilion border, so equal values move the whole lip), a hat
-        partition along x, and a biharmonic fall-off outside the lip."""
+        partition along x, and a biharmonic fall-off outside the lip.  ``shared = true``: one weight per lip
+        (side upper/lower) or per mouth corner (side any), shared out among its FAPs (``lipshare``)."""
         g = self.g
         fap = r["fap"]
         lead_lab = r["lead"]
@@ -454,9 +391,13 @@ class EffectBuilder:
         t = np.where(upper, t_up, t_lo)
         t = np.clip(t, 0.0, None)
         band = inlips & (t <= 1)
+        if r.get("shared", False) and side == "any":
+            from .lipshare import corner_shared
+
+            return corner_shared(self, r)
         if r.get("shared", False) and side in ("upper", "lower"):
-            return self._lip_shared(r, band, inlips, t_up if side == "upper" else t_lo,
-                                    (up_in, up_out) if side == "upper" else (lo_in, lo_out))
+            return self._lip_shared(r, band, inlips, {"upper": t_up, "lower": t_lo},
+                                    {"upper": (up_in, up_out), "lower": (lo_in, lo_out)})
         if contour == "inner":
             prof = 1.0 - W.smoothstep(t)
         else:
@@ -498,51 +439,12 @@ class EffectBuilder:
         hat = g.hat(list(r["hat"]), lead_lab) if "hat" in r else None
         return self._mesh_translate(r, w, fap, hat=hat)
 
-    def _lip_shared(self, r: dict[str, Any], band: np.ndarray, inlips: np.ndarray, t: np.ndarray,
-                    contours: tuple[Callable, Callable]) -> Effect:
-        """A lip FAP of a shared group (``shared = true``; the group = one lip, ``side``, both contours).
+    def _lip_shared(self, r: dict[str, Any], band: np.ndarray, inlips: np.ndarray, ts: dict[str, np.ndarray],
+                    contours: dict[str, tuple[Callable, Callable]]) -> Effect:
+        """A mid-lip FAP of a shared group (``lipshare.lip_shared``)."""
+        from .lipshare import lip_shared
 
-        The group weight (n,) is the same for every FAP of the lip: 1 on the whole lip band (inner to outer
-        contour), biharmonic fall-off to 0 at ``group_radius`` from the mouth centre, on the other lip and deep
-        in the mouth; the fold-free envelope widens it once per amplitude (``_mesh_translate``, ``group``).
-        Each FAP gets its share: the hat along x times the contour share across the lip, p_in(t) =
-        1 - smoothstep((t - ½)/s + ½) (t: 0 at the inner, 1 at the outer contour), p_out = 1 - p_in.  s = 1 up
-        to the amplitude where that slope stays fold-free (the lead points move exactly 1 FAPU per unit);
-        beyond, s = UNFOLD_MARGIN × 1.5 |D| / lip height, so the share is fold-free too and the shares still
-        sum to the group weight: equal values move the lip once, one FAP a smooth patch."""
-        g = self.g
-        fap = r["fap"]
-        side = r["side"]
-        contour = r.get("contour", "inner")
-        Rg = self.L(r, "group_radius", "0.95 MW0")
-        dm = np.linalg.norm(g.V - g.mid, axis=1)
-        active = g.main & (dm < Rg)
-        same = (g.side_val > 0) if side == "upper" else (g.side_val < 0)
-        sel = active & band & same
-        zero = active & ((dm > 0.85 * Rg) | ~same | g.eye_zone)
-        zero |= active & g.interior & ~inlips & (g.V[:, 2] < g.mid[2] - self.L(r, "depth", "0.3 MW0"))
-        zero &= ~sel
-        fi = np.concatenate([np.nonzero(sel)[0], np.nonzero(zero)[0]])
-        fv = np.concatenate([np.ones(int(sel.sum())), np.zeros(int(zero.sum()))])
-        key = ("lipw", side)
-        if key not in self._group_env:
-            self._group_env[key] = W.harmonic(g.V, g.F, fi, fv, k=int(r.get("k", 2)), active=active)
-        w = self._group_env[key]
-        hat = g.hat(list(r["hat"]), r["lead"]) if "hat" in r else np.ones(g.n)
-        c_in, c_out = contours
-        xcl = g.V[:, 0]
-        height = np.maximum(np.abs(c_out(xcl) - c_in(xcl)), 1e-6)
-        path = _path(r, fap, self.unit[fap])
-
-        def share(a: float) -> np.ndarray:
-            dn = float(np.linalg.norm(path(a)))
-            s = np.maximum(1.0, UNFOLD_MARGIN * 2.0 * dn / height)
-            p_in = 1.0 - W.smoothstep(np.clip((t - 0.5) / s + 0.5, 0.0, 1.0))
-            # along x the hats widen too (a round patch, no tent): still a partition of unity
-            hx = g.hat(list(r["hat"]), r["lead"], min_sigma=LIP_HAT_WIDEN * dn) if "hat" in r else hat
-            return hx * (p_in if contour == "inner" else 1.0 - p_in)
-
-        return self._mesh_translate(r, w, fap, hat=share(0.0), share=share, group=side)
+        return lip_shared(self, r, band, inlips, ts, contours)
 
     # jaw ---------------------------------------------------------------------------------------------------
     def jaw_weight(self, lips_follow: bool) -> np.ndarray:

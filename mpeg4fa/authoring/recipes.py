@@ -85,7 +85,7 @@ def _mirror_recipe(r: dict[str, Any]) -> dict[str, Any]:
     for key in ("fixed", "hat", "one", "curve"):
         if key in out:
             out[key] = [_mirror_label(x) for x in out[key]]
-    for key in ("lead",):
+    for key in ("lead", "partner"):
         if key in out:
             out[key] = _mirror_label(out[key])
     if isinstance(out.get("direction"), list):
