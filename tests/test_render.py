@@ -307,3 +307,95 @@ def test_auto_culling_only_when_it_changes_no_pixel():
         assert (r.frame_index(0).astype(int).sum(axis=2) < 600).sum() > 500   # the ball is still drawn
     with Renderer(synthetic_head(jaw=[0, 1]), size=64) as r:   # the open slit shows the sphere's inside
         assert r.culling is False
+
+
+# ---------------------------------------------------------------- what VTK draws (batched actors)
+
+def _reference_normals(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Independent smooth normals: per-triangle np.cross (float64) accumulated with np.add.at, normalised."""
+    tri = np.asarray(points, np.float64)[faces]
+    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    ref = np.zeros((len(points), 3))
+    for k in range(3):
+        np.add.at(ref, faces[:, k], fn)
+    length = np.linalg.norm(ref, axis=1, keepdims=True)
+    return np.divide(ref, length, out=np.zeros_like(ref), where=length > 0)  # unused vertices: zero
+
+
+def test_drawn_normals_are_recomputed_per_frame_for_each_mesh():
+    """The normals VTK draws are those of the frame's deformed points, per mesh (head and nose share an actor
+    but no normals), after rendering other frames before; never the neutral or a previous frame's."""
+    from mpeg4fa.render import Renderer
+
+    anim = synthetic_head(jaw=[0, 1, 0.3], yaw=[0, 0.5, -0.3])
+    with Renderer(anim, size=64) as r:
+        assert len(r._batches) < len(r.meshes)          # same-coloured head and nose drawn as one actor
+        for i in (0, 2, 1):
+            r.frame_index(i)
+            drawn = r.drawn_geometry()
+            for m, (pts, nrm) in zip(r.meshes, drawn):
+                np.testing.assert_array_equal(pts, m.points[i])
+                used = np.unique(m.faces)
+                np.testing.assert_allclose(nrm[used], _reference_normals(m.points[i], m.faces)[used], atol=1e-5)
+        # frame 1 turns the head: its normals differ from frame 0's, so a stale array would fail above
+        head = anim.meshes[0]
+        used = np.unique(head.faces)
+        turned = _reference_normals(head.points[1], head.faces) - _reference_normals(head.points[0], head.faces)
+        assert np.abs(turned[used]).max() > 0.1
+
+
+def test_interpolated_frame_draws_blended_points_and_their_normals():
+    from mpeg4fa.render import Renderer
+
+    anim = synthetic_head(jaw=[0, 1], yaw=[0, 0.4])
+    with Renderer(anim, size=64, interpolate=True) as r:
+        r.frame(0.5 / anim.fps)                          # halfway between frames 0 and 1
+        for m, (pts, nrm) in zip(r.meshes, r.drawn_geometry()):
+            mid = 0.5 * m.points[0] + 0.5 * m.points[1]
+            np.testing.assert_allclose(pts, mid, atol=1e-5)
+            used = np.unique(m.faces)
+            np.testing.assert_allclose(nrm[used], _reference_normals(mid, m.faces)[used], atol=1e-5)
+
+
+def test_still_meshes_share_an_actor_that_is_never_modified():
+    """A mesh that never moves goes into its own batch, which VTK never sees modified (no re-upload); the
+    moving batch's points change every frame."""
+    from mpeg4fa.animate.animation import AnimatedMesh
+    from mpeg4fa.render import Renderer
+
+    p, f = uv_sphere(8, 16)
+    still = AnimatedMesh("still", f, np.repeat(p[None], 3, axis=0), color=np.array([0.2, 0.4, 0.8]))
+    moving = p[None] + np.array([[[0, 0, 0]], [[3, 0, 0]], [[0, 3, 0]]], np.float32) + 25.0
+    moves = AnimatedMesh("moves", f, moving.astype(np.float32), color=np.array([0.2, 0.4, 0.8]))
+    with Renderer([still, moves], size=64) as r:
+        assert len(r._batches) == 2
+        b_still = next(b for b in r._batches if b.members == [0])
+        b_moves = next(b for b in r._batches if b.members == [1])
+        r.frame_index(0)
+        t_still, t_moves = b_still.poly.GetPoints().GetMTime(), b_moves.poly.GetPoints().GetMTime()
+        for i in (1, 2):
+            r.frame_index(i)
+            assert b_still.poly.GetPoints().GetMTime() == t_still
+            assert b_moves.poly.GetPoints().GetMTime() > t_moves
+            t_moves = b_moves.poly.GetPoints().GetMTime()
+            np.testing.assert_array_equal(r.drawn_geometry()[1][0], moving[i])
+
+
+def test_batched_meshes_keep_their_colours():
+    """Vertex-coloured meshes of one batch keep their own colours (unlit: the image shows them exactly)."""
+    from mpeg4fa.animate.animation import AnimatedMesh
+    from mpeg4fa.render import Renderer
+
+    p, f = uv_sphere(12, 24, radius=4.0)
+    left = AnimatedMesh("left", f, (p - [5, 0, 0])[None].astype(np.float32),
+                        vertex_colors=np.tile(np.float32([1, 0, 0]), (len(p), 1)))
+    right = AnimatedMesh("right", f, (p + [5, 0, 0])[None].astype(np.float32),
+                         vertex_colors=np.tile(np.float32([0, 0, 1]), (len(p), 1)))
+    with Renderer([left, right], size=96, lighting=False) as r:
+        assert len(r._batches) == 1
+        img = r.frame_index(0).astype(int)
+    red = (img[..., 0] > 200) & (img[..., 2] < 50)
+    blue = (img[..., 2] > 200) & (img[..., 0] < 50)
+    cols = np.arange(96)[None, :].repeat(96, 0)
+    assert red.sum() > 300 and blue.sum() > 300
+    assert cols[red].max() < 48 <= cols[blue].min()        # front camera: -x on the image's left

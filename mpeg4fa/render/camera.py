@@ -124,7 +124,9 @@ class NormalsOperator:
         cols = np.repeat(np.arange(len(f)), 3)
         self.incidence = csr_matrix((np.ones(len(rows), np.float32), (rows, cols)), shape=(n_points, len(f)))
 
-    def __call__(self, points: np.ndarray) -> np.ndarray:
+    def __call__(self, points: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Unit normals (N, 3) float32 of ``points`` (N, 3); written into ``out`` ((N, 3) float32, e.g. the
+        memory behind a VTK normals array) when given.  Zero rows for unreferenced vertices."""
         p = np.asarray(points, np.float32)
         x, y, z = p[:, 0], p[:, 1], p[:, 2]
         i0, i1, i2 = self._corners
@@ -135,8 +137,11 @@ class NormalsOperator:
         fn = np.stack([uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx], axis=1)
         n = np.asarray(self.incidence @ fn, np.float32)
         length = np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
-        np.divide(n, length, out=n, where=length > 0)
-        return n
+        if out is None:
+            np.divide(n, length, out=n, where=length > 0)
+            return n
+        np.divide(n, np.maximum(length, np.finfo(np.float32).tiny), out=out)  # zero rows stay zero
+        return out
 
 
 def vertex_normals(points: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -1,12 +1,16 @@
 """``Renderer``: an off-screen pyvista/VTK scene of an :class:`~mpeg4fa.animate.animation.Animation`.
 
-One Plotter, one PolyData per mesh, updated in place each frame (points and freshly computed smooth normals,
-never the stale copy pyvista keeps), camera framed from the neutral feature points, three-point lighting.
+One Plotter; meshes that look alike and either all move or all stay still share one PolyData and actor (a
+plain static OpenGL poly-data mapper fed directly, no pipeline).  Each frame the points and freshly computed
+smooth normals are written in place into the memory of the VTK arrays (never the stale normals pyvista
+keeps); a batch whose meshes did not move is not touched, so VTK uploads nothing for it.  Camera framed from
+the neutral feature points, three-point lighting, one render and one front-buffer read per frame.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -25,6 +29,29 @@ FEATURE_POINT_COLOR = (0.85, 0.05, 0.05)
 #: three-point lighting in VTK camera-light coordinates (camera at (0, 0, 1) looking at the origin, +y up):
 #: (position, intensity).  Key upper left, fill lower right, rim behind above.
 LIGHTS = (((-1.0, 0.8, 1.2), 0.75), ((1.2, -0.2, 1.0), 0.35), ((0.2, 1.0, -1.5), 0.45))
+
+
+@dataclass
+class _Batch:
+    """Meshes drawn by one actor.  members: indices into ``Renderer.meshes``; starts: (len(members) + 1,)
+    first vertex of each member in the batch; points / normal_view: (N, 3) float32 views of the VTK points and
+    normals arrays (vtk_points / vtk_normals)."""
+
+    members: list[int]
+    starts: np.ndarray
+    poly: Any
+    normals: NormalsOperator
+    vtk_points: Any
+    vtk_normals: Any
+    points: np.ndarray
+    normal_view: np.ndarray
+
+
+def _moves(points: np.ndarray, chunk: int = 256) -> bool:
+    """Whether any frame of ``points`` (T, N, 3) differs from frame 0 (compared in chunks of frames, so a
+    long animation needs no (T, N, 3) temporary)."""
+    first = points[:1]
+    return any(bool(np.any(points[i:i + chunk] != first)) for i in range(1, len(points), chunk))
 
 
 def _as_meshes(source: Animation | Sequence[AnimatedMesh]) -> tuple[list[AnimatedMesh], np.ndarray, float,
@@ -61,7 +88,8 @@ class Renderer:
     ``solid TRUE`` allows), which halves llvmpipe's rasterising time; off for open or mis-oriented meshes.
 
     ``frame(t)`` renders the time ``t`` (seconds) and ``frame_index(i)`` the i-th decoded frame, each as an
-    (H, W, 3) uint8 array.  Use as a context manager or call ``close()``.
+    (H, W, 3) uint8 array; ``drawn_geometry()`` returns the points and normals VTK holds for each mesh.  Use
+    as a context manager or call ``close()``.
     """
 
     def __init__(self, source: Animation | Sequence[AnimatedMesh], size: int | tuple[int, int] = 512,
@@ -93,6 +121,10 @@ class Renderer:
         pv = import_pyvista()
         self._pv = pv
         self._pl = pl = pv.Plotter(off_screen=True, window_size=(self.width, self.height), lighting="none")
+        # No frustum culler: it asks every actor for its bounds each frame, and VTK computes the bounds of a
+        # modified poly data from the points its cells use (a walk over all cells, ~0.3 ms on the default
+        # model).  Culling only skips props outside the view, which would draw no pixel anyway.
+        pl.renderer.GetCullers().RemoveAllItems()
         pl.set_background(background)
         if aa is False or aa is None:
             pl.disable_anti_aliasing()
@@ -102,11 +134,10 @@ class Renderer:
             pl.enable_anti_aliasing(aa)
         else:
             raise ValueError(f"aa must be False, True, 'msaa', 'fxaa' or 'ssaa', not {aa!r}")
-        self._polys = []
         self._mesh_actors: list = []
-        for m in self.meshes:
-            self._polys.append(self._add_mesh(m, lighting))
+        self._batches = [self._add_batch(members, lighting) for members in self._group_meshes()]
         self._shown: list[np.ndarray | None] = [m.points[0] for m in self.meshes]  # points now in VTK
+        self._pixels = None  # VTK array the frame is read back into (allocated on first use)
         self._fp_poly = None
         if overlay and self.feature_points is not None:
             self._bind_feature_points()
@@ -163,27 +194,67 @@ class Renderer:
         pts = np.concatenate([m.points[0] for m in self.meshes])
         return frame_camera(pts, fp, self.view, aspect)
 
-    def _add_mesh(self, m: AnimatedMesh, lighting: bool):
+    def _group_meshes(self) -> list[list[int]]:
+        """Mesh indices drawn together as one actor: meshes that look alike (same colour source and colour)
+        and either all move or all stay still over the animation.  Each actor costs VTK a fixed amount per
+        frame (buffer checks, shader state, a draw call): one actor instead of the default model's 10 saves
+        5-10 % of a frame.  A mesh that never moves gets a batch that is never modified, so VTK never uploads
+        it again.  Within a batch the meshes keep their order (their triangles are drawn in the sequence
+        separate actors would draw them); batches are ordered by their first mesh."""
+        groups: dict[tuple, list[int]] = {}
+        for k, m in enumerate(self.meshes):
+            look = (("rgb", np.shape(m.vertex_colors)[1]) if m.vertex_colors is not None
+                    else ("color", self._color(m)))
+            groups.setdefault(look + (_moves(m.points),), []).append(k)
+        return list(groups.values())
+
+    @staticmethod
+    def _color(m: AnimatedMesh) -> tuple[float, float, float]:
+        return tuple(float(c) for c in np.clip(m.color, 0, 1)) if m.color is not None else DEFAULT_SKIN
+
+    def _add_batch(self, members: list[int], lighting: bool) -> _Batch:
+        """One PolyData, mapper and actor for the meshes ``members``: points and normals are float32 numpy
+        arrays that share memory with the VTK arrays (written in place each frame, then ``Modified()``)."""
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+        from vtkmodules.vtkRenderingCore import vtkPolyDataMapper
+
         pv = self._pv
-        pts = np.array(m.points[0], np.float32)
-        faces = np.asarray(m.faces, np.int64)
+        meshes = [self.meshes[k] for k in members]
+        sizes = [m.points.shape[1] for m in meshes]
+        starts = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        pts = np.concatenate([m.points[0] for m in meshes]).astype(np.float32)
+        faces = np.concatenate([np.asarray(m.faces, np.int64) + s for m, s in zip(meshes, starts)])
         cells = np.hstack([np.full((len(faces), 1), 3, np.int64), faces]).ravel()
         poly = pv.PolyData(pts, cells)
-        normals = NormalsOperator(faces, len(pts))
+        normals = NormalsOperator(faces, len(pts))  # meshes share no vertex: each keeps its own normals
         poly.point_data["Normals"] = normals(pts)
         poly.point_data.active_normals_name = "Normals"
         kw: dict[str, Any] = dict(smooth_shading=False, lighting=lighting, ambient=0.18, diffuse=0.85,
                                   specular=0.12, specular_power=20.0, show_scalar_bar=False)
-        if m.vertex_colors is not None:
-            vc = np.clip(np.asarray(m.vertex_colors, np.float64), 0.0, 1.0)
+        if meshes[0].vertex_colors is not None:
+            vc = np.concatenate([np.clip(np.asarray(m.vertex_colors, np.float64), 0.0, 1.0) for m in meshes])
             poly.point_data["RGB"] = np.round(vc * 255).astype(np.uint8)
             kw.update(scalars="RGB", rgb=True)
         else:
-            kw["color"] = tuple(np.clip(m.color, 0, 1)) if m.color is not None else DEFAULT_SKIN
+            kw["color"] = self._color(meshes[0])
         actor = self._pl.add_mesh(poly, **kw)
         actor.prop.interpolation = "phong"
+        # pyvista's vtkDataSetMapper runs a pipeline update and re-sets a dozen mapper fields every frame;
+        # a plain (OpenGL) poly-data mapper with the same settings, fed the data directly and static (no
+        # pipeline update: the data are written here, not produced upstream) draws the same pixels.
+        mapper = vtkPolyDataMapper()
+        mapper.ShallowCopy(actor.GetMapper())
+        mapper.SetInputData(poly)
+        mapper.SetStatic(True)
+        if meshes[0].vertex_colors is not None:  # ShallowCopy does not carry the colour array's name
+            mapper.SetScalarModeToUsePointFieldData()
+            mapper.SelectColorArray("RGB")
+        actor.SetMapper(mapper)
         self._mesh_actors.append(actor)
-        return poly, normals
+        vtk_points = poly.GetPoints().GetData()
+        vtk_normals = poly.GetPointData().GetNormals()
+        return _Batch(members, starts, poly, normals, vtk_points, vtk_normals,
+                      vtk_to_numpy(vtk_points), vtk_to_numpy(vtk_normals))
 
     def _bind_feature_points(self) -> None:
         """Attach each finite feature point to its nearest vertex (any mesh) of frame 0, keeping the offset."""
@@ -225,14 +296,21 @@ class Renderer:
     def _update(self, where: tuple[int, int, float]) -> None:
         if where == self._current:
             return
-        for k, (poly, normals) in enumerate(self._polys):
-            pts = self._points(k, where)
-            if self._shown[k] is not None and np.array_equal(self._shown[k], pts):
-                continue  # this mesh did not move: no upload, no normals
-            self._shown[k] = pts
-            poly.points[:] = pts  # in place: pyvista marks the VTK points modified
-            poly.point_data["Normals"][:] = normals(pts)  # fresh smooth normals, never pyvista's stale copy
-            poly.GetPointData().GetNormals().Modified()
+        for b in self._batches:
+            moved = False
+            for j, k in enumerate(b.members):
+                pts = self._points(k, where)
+                if self._shown[k] is not None and np.array_equal(self._shown[k], pts):
+                    continue  # this mesh did not move: no copy
+                self._shown[k] = pts
+                b.points[b.starts[j]:b.starts[j + 1]] = pts  # in place, into VTK's own memory
+                moved = True
+            if not moved:
+                continue  # no upload, no normals
+            b.normals(b.points, out=b.normal_view)  # fresh smooth normals from the deformed points
+            b.vtk_points.Modified()
+            b.vtk_normals.Modified()
+            b.poly.GetPoints().Modified()
         if self._fp_poly is not None:
             owner, vert, offset = self._fp_bind
             cur = [self._points(k, where) for k in range(len(self.meshes))]
@@ -241,11 +319,45 @@ class Renderer:
         self._pl.renderer.ResetCameraClippingRange(*self._bounds)
         self._current = where
 
+    def _draw(self) -> None:
+        """Render the scene once (pyvista's first render request the first time)."""
+        pl = self._pl
+        if getattr(pl, "_first_time", False):  # off-screen pyvista renders once on its first image request
+            pl.screenshot(return_img=False)
+        else:
+            pl.render_window.Render()
+
+    def _read(self) -> np.ndarray:
+        """The finished frame as (H, W, 3) uint8, rows from the top: one read of the front buffer (what
+        pyvista's screenshot reads, already resolved when multisampling) into a reused VTK array."""
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+
+        if self._pixels is None:
+            from vtkmodules.vtkCommonCore import vtkUnsignedCharArray
+
+            self._pixels = vtkUnsignedCharArray()
+        w, h = self.width, self.height
+        self._pl.render_window.GetPixelData(0, 0, w - 1, h - 1, 1, self._pixels, 0)
+        return vtk_to_numpy(self._pixels).reshape(h, w, 3)[::-1].copy()
+
     def _raw(self, where: tuple[int, int, float]) -> np.ndarray:
         self._update(where)
-        self._pl.render()
-        img = self._pl.screenshot(return_img=True)
-        return np.ascontiguousarray(img[:, :, :3])
+        self._draw()
+        return self._read()
+
+    def drawn_geometry(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """What VTK draws now, read back from the arrays the actors use: per mesh of ``meshes`` (in order), a
+        copy of its (N, 3) float32 points and (N, 3) float32 unit normals."""
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+
+        out: list[tuple[np.ndarray, np.ndarray] | None] = [None] * len(self.meshes)
+        for b in self._batches:
+            pts = vtk_to_numpy(b.poly.GetPoints().GetData())
+            nrm = vtk_to_numpy(b.poly.GetPointData().GetNormals())
+            for j, k in enumerate(b.members):
+                lo, hi = b.starts[j], b.starts[j + 1]
+                out[k] = (pts[lo:hi].copy(), nrm[lo:hi].copy())
+        return out  # type: ignore[return-value]
 
     def _snapshot(self, where: tuple[int, int, float]) -> np.ndarray:
         img = self._raw(where)
