@@ -170,3 +170,25 @@ def test_thread_count_from_the_environment(monkeypatch):
     assert kernel.threads() == 3
     monkeypatch.setenv("MPEG4FA_THREADS", "zero")
     assert kernel.threads() >= 1
+
+
+def test_cli_backend_flag_gives_the_same_file_and_says_which_ran(tmp_path, capsys):
+    import json
+
+    from mpeg4fa.cli import main
+    from mpeg4fa.export.npz import read
+    from mpeg4fa.fap import write_fap
+
+    stream = _stream(np.random.default_rng(3), 20, faps=range(3, 20), lo=-300, hi=300)
+    write_fap(stream, tmp_path / "s.fap")
+    outs = {}
+    for b in ("kernel", "numpy"):
+        out = tmp_path / f"{b}.npz"
+        assert main(["decode", str(tmp_path / "s.fap"), "-o", str(out), "--backend", b, "--json",
+                     "--no-progress", "--range-check", "lenient"]) == 0
+        assert json.loads(capsys.readouterr().out)["backend"] == b
+        outs[b] = read(out)
+    assert list(outs["kernel"]["mesh_names"]) == list(outs["numpy"]["mesh_names"])
+    for k in outs["numpy"]:
+        if k.startswith("points_"):
+            np.testing.assert_allclose(outs["kernel"][k], outs["numpy"][k], atol=2e-5, rtol=1e-5)
