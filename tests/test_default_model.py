@@ -305,22 +305,24 @@ def test_a_mouth_corner_moves_once_with_its_inner_and_outer_fap(model, fp_where,
             assert a1 > 0.2 * abs(P) * unit, (fap_id, P)
 
 
-@pytest.mark.parametrize("fap_id", [4, 8, 9, 51, 55, 56])
-def test_a_pressed_upper_lip_pushes_the_lower_lip(model, fp_where, fap_id):
-    """Upper-lip FAPs pressed into the lower lip (positive values; the neutral lips touch, MPEG4-FBA.md §4.3)
-    compress both lips beyond contact (24 units): at P = 512 the lead point still goes down by more than
-    0.2 P × MNS (MOT002's bound), yet no inner-lip pair (2.2/2.3, 2.6/2.8, 2.7/2.9) ends crossed by more than
-    2 % of MNS0 (MOT006's tolerance); below contact (P = 20) the lower lip does not move."""
+@pytest.mark.parametrize("fap_id,sign", [(4, -1), (8, -1), (9, -1), (51, -1), (55, -1), (56, -1),
+                                         (5, 1), (10, 1), (11, 1), (52, 1), (57, 1), (58, 1)])
+def test_a_pressed_lip_pushes_the_other_lip(model, fp_where, fap_id, sign):
+    """Lip FAPs pressed into the other lip (positive values; the neutral lips touch, MPEG4-FBA.md §4.3)
+    compress both lips beyond contact (24 units, ``press_from``): at P = 512 the lead point still moves the
+    documented way (down for the upper-lip FAPs, sign −1; up for the lower-lip ones) by more than 0.2 P × MNS
+    (MOT002's bound), yet no inner-lip pair (2.2/2.3, 2.6/2.8, 2.7/2.9) ends crossed by more than 2 % of MNS0
+    (MOT006's tolerance); below contact (P = 20) the other lip does not move."""
     mns0 = model.fapu["MNS0"]
     mns = mns0 / 1024.0
     lead = spec.fap(fap_id).fdp_point
     neutral = _deform(model, {})
     pressed = _deform(model, {fap_id: 512.0})
-    down = _fp(neutral, fp_where, lead)[1] - _fp(pressed, fp_where, lead)[1]
-    assert down > 0.2 * 512 * mns, down
+    along = sign * (_fp(pressed, fp_where, lead)[1] - _fp(neutral, fp_where, lead)[1])
+    assert along > 0.2 * 512 * mns, along
     for up, low in (("2.2", "2.3"), ("2.6", "2.8"), ("2.7", "2.9")):
         gap = _fp(pressed, fp_where, up)[1] - _fp(pressed, fp_where, low)[1]
         assert gap > -0.02 * mns0, (up, low, gap)
     light = _deform(model, {fap_id: 20.0})
-    for low in ("2.3", "2.8", "2.9"):
-        assert np.linalg.norm(_fp(light, fp_where, low) - _fp(neutral, fp_where, low)) < 1e-3, low
+    for other in (("2.3", "2.8", "2.9") if sign < 0 else ("2.2", "2.6", "2.7")):
+        assert np.linalg.norm(_fp(light, fp_where, other) - _fp(neutral, fp_where, other)) < 1e-3, other

@@ -23,16 +23,24 @@ MNS = 30 / 1024          # D1 worked example: MNS0 = 30
 BOUND = 20 * MNS
 
 
-def lips_model(jaw_factor: float = 0.0, slit: float = 0.0, joy_drop: float = 0.0) -> FaceModel:
+def lips_model(jaw_factor: float = 0.0, slit: float = 0.0, joy_drop: float = 0.0,
+               push_from: int | None = None) -> FaceModel:
     """Four lip vertices: 0 upper inner mid (at FP 2.2), 1 lower inner mid (same place: lips touch), 2/3
-    corners.  Tables in FAPU units (D3): displacement per FAP unit, times MNS."""
+    corners.  Tables in FAPU units (D3): displacement per FAP unit, times MNS.  ``push_from``: FAP 5 beyond
+    that many units raises the lower lip at half the rate and pushes the upper lip up with it (as the default
+    model's lower-lip FAPs do, ``press_from``): the inner-lip gap stops closing there."""
     p22 = np.array(D1_POINTS["2.2"], float)
     pts = np.array([p22, p22 - (0, slit, 0), p22 + (25, -1, -3), p22 + (-25, -1, -3)])
     ifs = indexed_face_set(pts, [0, 2, 1, -1, 0, 1, 3, -1], def_name="Lips")
+    if push_from is None:
+        fap5 = face_def_mesh(ifs, [-4000, 0, 4000], [1], [(0, 1, 0), (0, 1, 0)])
+    else:   # vertex-major (MPEG4-FBA.md §4.3): upper lip's three intervals, then the lower lip's
+        fap5 = face_def_mesh(ifs, [-4000, 0, push_from, 4000], [0, 1],
+                             [(0, 0, 0), (0, 0, 0), (0, 0.5, 0), (0, 1, 0), (0, 1, 0), (0, 0.5, 0)])
     tables = [
         face_def_tables(3, meshes=[face_def_mesh(ifs, [0, 5000], [1, 2], [(0, -jaw_factor, 0), (0, -0.5, 0)])]),
         face_def_tables(4, meshes=[face_def_mesh(ifs, [-2000, 0, 2000], [0], [(0, -1, 0), (0, -1, 0)])]),
-        face_def_tables(5, meshes=[face_def_mesh(ifs, [-4000, 0, 4000], [1], [(0, 1, 0), (0, 1, 0)])]),
+        face_def_tables(5, meshes=[fap5]),
         face_def_tables(17, meshes=[face_def_mesh(ifs, [-2000, 0, 2000], [0], [(0, 0, 1), (0, 0, 1)])]),
     ]
     if joy_drop:   # expression 1 (joy) lowers the lower lip by joy_drop model units at intensity 63 (D5)
@@ -156,3 +164,66 @@ def test_expression_dips_where_compensation_would_distort():
     fr_i = int(np.argmin(np.abs(s.times - (t.start[4] + t.end[4]) / 2)))     # /u:/, no closure near: joy 50
     assert s.expression[fr_i, 1] == 50
     assert (s.values[:, 4] <= 3720).all()
+
+
+def test_calibration_measures_gap_closing_when_the_lower_lip_pushes():
+    # FAP 5 beyond C = 40 units raises FP 2.3 at half the rate and pushes 2.2 up just as far: the lower lip
+    # keeps rising (MNS·(C + (P − C)/2)) but the gap closes by MNS·min(P, C) only — the response must say so
+    C = 40
+    m = lips_model(push_from=C, joy_drop=3.0)
+    assert lip_vertices(m) == {"upper": (0, 0), "lower": (0, 1)}        # told apart at a small probe (20)
+    cal = closure_calibration(m)
+    lv, closing = (np.asarray(x, float) for x in cal["fap5_response"])
+    assert lv[0] == 0 and lv.max() >= 1860 and (np.diff(closing) >= 0).all()
+    np.testing.assert_allclose(closing, MNS * np.minimum(lv, C), atol=1e-4)
+    assert cal["fap5_per_unit"] == pytest.approx(MNS, rel=1e-4)
+    assert cal["jaw_gain"] == pytest.approx(0.0) and cal["neutral_gap"] == pytest.approx(0.0)
+    # lipsync: joy lowers the lower lip by 3 × 50/63 = 2.4 model units (81 MNS) at intensity 50, more than
+    # FAP 5 closes beyond the closure's own press (< C − 6 = 34 MNS); on the model without the push the same
+    # expression is cancelled by FAP 5 alone (150 units > 81), so only here must the intensity dip
+    t = with_marks(generated())
+    s = lipsync(t, fps=25, calibration=cal)
+    assert mesh_quality(m, s, t)["share"] == 1.0
+    lin = lipsync(t, fps=25, calibration=closure_calibration(lips_model(joy_drop=3.0)))
+    fr_m = int(np.argmin(np.abs(s.times - (t.start[7] + t.end[7]) / 2)))     # /m/ 0.79–0.88 s, joy at 50
+    assert t.labels[7] == "m" and lin.expression[fr_m, 1] == 50 and s.expression[fr_m, 1] < 50
+    # and the compensation stops where FAP 5 stops closing: no FAP 5 beyond C that only pushes both lips
+    plain = lipsync(generated(), fps=25, calibration=cal)
+    assert plain.values[fr_m, 4] < C and s.values[fr_m, 4] <= C + 1e-3
+    fr_i = int(np.argmin(np.abs(s.times - (t.start[4] + t.end[4]) / 2)))     # /u:/, no closure near
+    assert s.expression[fr_i, 1] == 50
+
+
+def test_closure_hands_to_the_upper_lip_what_the_pushing_lower_lip_cannot_close():
+    # FAP 5 closes the gap by at most 12 units here (it pushes the upper lip beyond): a closure after an open
+    # vowel (FAP 4 < 0, the upper lip raised) asks more of it, so the calibrated stream lowers the upper lip
+    # (FAP 4, linear in this model) by the excess and keeps FAP 5 at or below its plateau (12).  Gap on this
+    # mesh (model units) = −MNS × (P4 + min(P5, 12)) for P5 ≥ 0; a full closure asks P4 + P5 = press.
+    from mpeg4fa import decode
+    from mpeg4fa.quality import mesh_lip_gap
+    from mpeg4fa.quality.lipsync import plateau_start
+    from mpeg4fa.speech.coarticulation import CLOSURE_BILABIAL, Coarticulator, prepare
+    from mpeg4fa.speech.phonemes import load_phoneme_set
+
+    m = lips_model(push_from=12)
+    t = generated()
+    cal = closure_calibration(m)
+    assert plateau_start(cal["fap5_response"]) == 12.0 and plateau_start(cal["fap4_response"]) == np.inf
+    pset = load_phoneme_set("en")
+    eng = Coarticulator(prepare(t, pset), pset, fps=25.0, n_frames=len(lipsync(t, fps=25).times),
+                        jaw_gain=cal["jaw_gain"], press=cal["press"])
+    verts = lip_vertices(m)
+    s = lipsync(t, fps=25, calibration=cal)
+    closed = eng.closure_weight(s.times, CLOSURE_BILABIAL) == 1.0
+    assert closed.any() and mesh_quality(m, s, t)["share"] == 1.0
+    assert (s.values[closed, 4] <= 12 + 1e-3).all()
+    gap = mesh_lip_gap(decode(m, s, exact=False), verts)
+    np.testing.assert_allclose(gap[closed], -cal["press"] * MNS, atol=1e-4)     # pressed by exactly `press`
+    # without the upper lip's response there is no hand-over: FAP 5 goes beyond 12 for nothing
+    no_hand_over = {k: v for k, v in cal.items() if k != "fap4_response"}
+    s0 = lipsync(t, fps=25, calibration=no_hand_over)
+    gap0 = mesh_lip_gap(decode(m, s0, exact=False), verts)
+    assert s0.values[closed, 4].max() > 12 + 5 and gap0[closed].max() > -cal["press"] * MNS + 5 * MNS
+    # the hand-over changes only the split between the lips, not what the closure asks for
+    np.testing.assert_allclose((s.values[:, 3] + s.values[:, 4])[closed],
+                               (s0.values[:, 3] + s0.values[:, 4])[closed], atol=1e-3)

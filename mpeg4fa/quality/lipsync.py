@@ -10,6 +10,10 @@ frame nearest its centre when no frame falls inside (phonemes shorter than a fra
 Mesh level (:func:`mesh_lip_gap`): the y distance between the upper and lower inner-lip vertices at
 FP 2.2 / 2.3 of a decoded :class:`~mpeg4fa.animate.animation.Animation`; the bound is
 ``closure_bound`` × MNS in model units (20 MNS counts = 2 % of the mouth–nose separation MNS0).
+:func:`closure_calibration` measures on that gap what the lip-sync engine needs: how far FAP 3 opens it,
+the neutral gap, how much the lower-lip (FAP 5) and upper-lip (FAP 4) channels close it (:func:`gap_response`,
+with a plateau where one lip pushes the other ahead, :func:`plateau_start`), and how far each expression
+opens it.
 """
 
 from __future__ import annotations
@@ -154,12 +158,16 @@ def _probe(model, fap_values: dict[int, float]):
     return decode(model, s, exact=False)
 
 
-def lip_vertices(model, probe: float = 200.0) -> dict[str, tuple[int, int]]:
+def lip_vertices(model, probe: float = 20.0) -> dict[str, tuple[int, int]]:
     """(mesh index, vertex index) of the upper and lower inner-lip vertices at FP 2.2 / 2.3.
 
     In the neutral face the lips touch, so position alone cannot tell them apart: among the vertices within
     0.1 × MW0 of the feature point, the one that FAP 4 moves down most is the upper lip, the one that FAP 5
-    moves up most the lower lip (probe value ``probe``)."""
+    moves up most the lower lip, at a small probe value ``probe`` (FAP units): small enough that the lip
+    moves freely, before it reaches the other lip and pushes it ahead (the default model's lip FAPs press
+    from 24 units on, ``press_from`` in ``facedefs/faps.toml``; beyond, the pushed lip moves too).  At such a
+    value a whole patch of the lip often moves by the same amount: among the vertices within 0.01 % of the
+    largest motion, the one nearest the feature point."""
     from ..errors import ValidationError
     from .. import spec
 
@@ -172,19 +180,18 @@ def lip_vertices(model, probe: float = 200.0) -> dict[str, tuple[int, int]]:
         if not np.isfinite(p).all():
             raise ValidationError(f"the model has no feature point {label}")
         anim = _probe(model, {fap_id: probe})
-        best, best_dy = None, 0.0
+        cands = []                                   # (mesh, vertex, rise, distance to the point)
         for m, mesh in enumerate(anim.meshes):
             pts0 = mesh.points[0].astype(np.float64)
             dy = sign * (mesh.points[1, :, 1].astype(np.float64) - pts0[:, 1])
-            near = np.linalg.norm(pts0 - p, axis=1) <= radius
-            if not near.any():
-                continue
-            k = int(np.argmax(np.where(near, dy, -np.inf)))
-            if dy[k] > best_dy:
-                best, best_dy = (m, k), float(dy[k])
-        if best is None:
+            dist = np.linalg.norm(pts0 - p, axis=1)
+            near = np.nonzero((dist <= radius) & (dy > 0))[0]
+            cands += [(m, int(k), float(dy[k]), float(dist[k])) for k in near]
+        if not cands:
             raise ValidationError(f"FAP {fap_id} moves no vertex near FP {label}: cannot measure the lips")
-        out[key] = best
+        top = max(c[2] for c in cands)
+        m, k, _, _ = min((c for c in cands if c[2] >= top * (1.0 - 1e-4)), key=lambda c: (c[3], c[0], c[1]))
+        out[key] = (m, k)
     return out
 
 
@@ -195,30 +202,94 @@ def mesh_lip_gap(animation, verts: dict[str, tuple[int, int]]) -> np.ndarray:
             - animation.meshes[ml].points[:, kl, 1].astype(np.float64))
 
 
-def closure_calibration(model, probe: float = 200.0, press: float | None = None,
-                        lang: str | PhonemeSet = "en") -> dict[str, Any]:
-    """What :func:`~mpeg4fa.speech.lipsync` needs to close ``model``'s lips on the mesh.
+#: FAP values (FAP units) at which :func:`closure_calibration` samples the gap-closing responses: dense
+#: where lips meet and press (a few tens of units), coarse up to FAP 5's documented range
+RESPONSE_LEVELS = (0, 4, 8, 12, 16, 20, 24, 28, 32, 40, 48, 56, 64, 80, 100, 125, 150, 175, 200, 250, 300, 400,
+                   600, 800, 1200, 1600, 2400, 3200, 3720)
 
-    ``jaw_gain``: how far FAP 3 carries the lower inner lip, in FAP 5 units per FAP 3 unit (0 when the
+
+def channel_faps(pset: PhonemeSet, channel: str) -> list[int]:
+    """The FAPs the phoneme set's ``channel`` (``"llip"``, ``"ulip"``) drives, with the outer-contour copies
+    the engine adds (``[engine] outer_lips``): FAP 5 comes with 10, 11, 52, 57, 58 in ``en``."""
+    from ..speech.coarticulation import INNER_OUTER
+
+    if channel not in pset.channels:
+        return []
+    row = pset.channel_matrix[list(pset.channels).index(channel)]
+    faps = {int(k) + 1 for k in np.nonzero(row)[0]}
+    if pset.param("engine", "outer_lips", True):
+        faps |= {o for i, o in INNER_OUTER if i in faps and not pset.channel_matrix[:, o - 1].any()}
+    return sorted(faps)
+
+
+def gap_response(model, faps: list[int], verts: dict[str, tuple[int, int]] | None = None,
+                 levels=RESPONSE_LEVELS) -> tuple[list[float], list[float]]:
+    """(values, gap closing in model units): how much the FAPs ``faps``, all at one value (FAP units), close
+    the inner-lip gap: :func:`mesh_lip_gap` at 0 minus at the value, i.e. the lower lip's rise (FP 2.3) minus
+    the upper lip's (FP 2.2); made monotone (running maximum).  A lip that pushes the other lip ahead beyond
+    contact (the default model's ``press_from``) closes no more there: a plateau — and where the pushes of
+    several FAPs of one lip add up, the gap would even open again, which the running maximum keeps flat (use
+    :func:`plateau_start` to stay below it)."""
+    from ..animate import decode
+
+    verts = lip_vertices(model) if verts is None else verts
+    lv = [float(x) for x in levels]
+    st = FapStream.empty(len(lv), 25.0)
+    for f in faps:
+        st.set_fap(f, np.array(lv, np.float32))
+    gap = mesh_lip_gap(decode(model, st, exact=False), verts)
+    closing = np.maximum.accumulate(gap[0] - gap)
+    return lv, [float(x) for x in closing]
+
+
+def plateau_start(response: tuple, frac: float = 0.05) -> float:
+    """The first value (FAP units) of a gap response (:func:`gap_response`) beyond which it stops growing
+    (slope below ``frac`` × its initial slope): where the lip reaches the other one and pushes it ahead;
+    ``inf`` when it keeps closing over the whole range (tables that let the lips cross)."""
+    lv, rise = (np.asarray(x, np.float64) for x in response)
+    if lv.size < 2:
+        return math.inf
+    slope = np.diff(rise) / np.maximum(np.diff(lv), 1e-12)
+    s0 = slope[0]
+    if not s0 > 0:
+        return float(lv[0])
+    flat = np.nonzero(slope < frac * s0)[0]
+    return float(lv[flat[0]]) if flat.size else math.inf
+
+
+def closure_calibration(model, probe: float = 200.0, press: float | None = None,
+                        lang: str | PhonemeSet = "en", lip_probe: float = 20.0) -> dict[str, Any]:
+    """What :func:`~mpeg4fa.speech.lipsync` needs to close ``model``'s lips on the mesh, all measured on the
+    inner-lip gap (:func:`mesh_lip_gap`, vertices of :func:`lip_vertices` at ``lip_probe``).
+
+    ``fap5_response``: (FAP 5 values, decrease of the gap in model units, monotone) — how much FAP 5 closes
+    the gap, sent the way lipsync sends it (with the other FAPs of the phoneme set's ``llip`` channel at the
+    same value: 10, 11, 52, 57, 58; :func:`channel_faps`, :func:`gap_response`): the lower lip's rise minus
+    the upper lip's, so a lower lip that pushes the upper lip ahead beyond contact gives a plateau there and
+    ``lipsync`` asks FAP 5 only for what it really closes (the upper lip, ``fap4_response``, closes the rest
+    of a closure; what expressions open beyond that is removed by dipping them inside closures);
+    ``fap4_response``: the same for FAP 4 and the ``ulip`` channel (the upper lip lowered); ``fap5_per_unit``:
+    the initial slope of ``fap5_response``, gap closing per FAP 5 unit at ``lip_probe`` (free lip motion);
+    ``jaw_gain``: how far FAP 3 opens the gap (at ``probe``), in those FAP 5 units per FAP 3 unit (0 when the
     jaw table leaves the lip contour alone, as the MPEG-4 text says; 1 when the lip rides on the jaw);
     ``press``: FAP 5 units beyond that, the phoneme set's ``press`` plus the neutral inner-lip gap (a model
     whose neutral lips do not quite touch, MPEG4-FBA.md §4.3, needs that much more); ``neutral_gap``: that
-    gap in model units; ``fap5_per_unit``: model units FP 2.3 rises per FAP 5 unit; ``expression_gap``:
-    {expression: (intensities, lip-gap change in model units)} for the expressions whose tables move the lips
-    (``lipsync(..., calibration=...)`` cancels them inside closures); ``fap5_response``: (FAP 5 values,
-    rise of FP 2.3 in model units), used to invert that compensation."""
+    gap in model units; ``expression_gap``: {expression: (intensities, lip-gap change in model units)} for
+    the expressions whose tables move the lips (``lipsync(..., calibration=...)`` cancels them inside
+    closures)."""
     from ..animate import decode
 
-    verts = lip_vertices(model, probe)
-    ml, kl = verts["lower"]
-    dj = _probe(model, {3: probe}).meshes[ml].points[:, kl, 1].astype(np.float64)
-    d5 = _probe(model, {5: probe}).meshes[ml].points[:, kl, 1].astype(np.float64)
-    up = float(d5[1] - d5[0]) / probe
-    down = float(dj[0] - dj[1]) / probe
-    gain = down / up if up > 0 else 1.0
+    pset = lang if isinstance(lang, PhonemeSet) else load_phoneme_set(lang)
+    verts = lip_vertices(model, lip_probe)
+    lower = channel_faps(pset, "llip") or [5]
+    upper = channel_faps(pset, "ulip") or [4]
     neutral = decode(model, FapStream.empty(1, 25.0), exact=False)
     g0 = float(mesh_lip_gap(neutral, verts)[0])
-    pset = lang if isinstance(lang, PhonemeSet) else load_phoneme_set(lang)
+    gj = mesh_lip_gap(_probe(model, {3: probe}), verts)
+    g5 = mesh_lip_gap(_probe(model, {f: lip_probe for f in lower}), verts)
+    up = float(g5[0] - g5[1]) / lip_probe
+    down = float(gj[1] - gj[0]) / probe
+    gain = down / up if up > 0 else 1.0
     base = float(press if press is not None else pset.param("bilabial", "press", 6.0))
     extra = max(g0, 0.0) / up if up > 0 else 0.0
     # how far each expression table opens the lips (model units) at intensities 0, 16, 32, 48, 63 (D5)
@@ -234,18 +305,14 @@ def closure_calibration(model, probe: float = 200.0, press: float | None = None,
         gaps = mesh_lip_gap(decode(model, st, exact=False), verts) - g0
         if np.abs(gaps).max() > 1e-9:
             expr_gap[e] = (levels, [float(x) for x in gaps])
-    # FAP 5 -> rise of FP 2.3 (model units): tables are piecewise linear, often steep near 0 (D3)
-    lv = [0, 25, 50, 100, 200, 400, 800, 1200, 1600, 2400, 3200, 3720]
-    st = FapStream.empty(len(lv), 25.0)
-    st.set_fap(5, np.array(lv, np.float32))
-    y = decode(model, st, exact=False).meshes[ml].points[:, kl, 1].astype(np.float64)
-    rise = np.maximum.accumulate(y - y[0])
     return {"jaw_gain": gain, "press": base + extra, "neutral_gap": g0, "fap5_per_unit": up,
-            "expression_gap": expr_gap, "fap5_response": (lv, [float(x) for x in rise])}
+            "expression_gap": expr_gap, "fap5_response": gap_response(model, lower, verts),
+            "fap4_response": gap_response(model, upper, verts)}
 
 
 def calibrate_jaw_gain(model, probe: float = 200.0) -> float:
-    """How far FAP 3 carries the lower inner lip of ``model``, in FAP 5 units per FAP 3 unit."""
+    """How far FAP 3 opens the inner-lip gap of ``model`` (it carries the lower lip), in FAP 5 units per
+    FAP 3 unit."""
     return closure_calibration(model, probe)["jaw_gain"]
 
 

@@ -109,12 +109,16 @@ def apply_expressions(stream: FapStream, marks: list[ExpressionMark], intensitie
 
 
 def _expression_closure(eng: Coarticulator, t: np.ndarray, marks: list[ExpressionMark], cal: dict,
-                        press: float, max_extra: float) -> tuple[np.ndarray, np.ndarray]:
+                        press: float | np.ndarray, max_extra: float) -> tuple[np.ndarray, np.ndarray]:
     """(intensities (7, T), FAP 5 extra (T,)) that keep bilabial closures closed on a calibrated model.
 
     An expression whose table opens the lips (``cal["expression_gap"]``) is cancelled inside closures by
-    raising the lower lip further, through the measured FAP 5 response, by at most ``max_extra`` FAP 5
-    units (more distorts the face); what that cannot cancel is removed by dipping the expression's
+    raising the lower lip further, by at most ``max_extra`` FAP 5 units (more distorts the face), through the
+    measured FAP 5 response ``cal["fap5_response"]``: how much FAP 5 closes the inner-lip gap (monotone; a
+    lower lip that pushes the upper lip ahead beyond contact closes no more there, a plateau).  ``press``:
+    the FAP 5 value the closure itself already sends (FAP units, a number or (T,) per frame), so the
+    compensation is what FAP 5 really closes between ``press`` and ``press + max_extra``: nothing where the
+    closure is on the plateau already.  What that cannot cancel is removed by dipping the expression's
     intensity under the closure weight (C¹ in time)."""
     from .coarticulation import CLOSURE_BILABIAL
 
@@ -129,19 +133,67 @@ def _expression_closure(eng: Coarticulator, t: np.ndarray, marks: list[Expressio
 
     if cal.get("fap5_response"):
         lv, rise = (np.asarray(x, np.float64) for x in cal["fap5_response"])
-        keep = np.concatenate([[True], np.diff(rise) > 1e-12])
-        lv, rise = lv[keep], rise[keep]
+        rise = np.maximum.accumulate(rise)
     else:
         per = float(cal["fap5_per_unit"])
         lv, rise = np.array([0.0, 3720.0]), np.array([0.0, 3720.0 * per])
-    r0 = np.interp(press, lv, rise)
-    allowed = np.interp(press + max_extra, lv, rise) - r0
+    base = np.broadcast_to(np.asarray(press, np.float64), t.shape)
+    r0 = np.interp(base, lv, rise)
+    r_hi = np.interp(base + max_extra, lv, rise)
+    allowed = r_hi - r0
+    # the inverse: the first FAP 5 value that reaches each closing (a plateau maps to its start), capped at
+    # what base + max_extra closes, so no compensation reaches across a plateau to a later rise
+    keep = np.concatenate([[True], np.diff(rise) > 1e-12])
+    ilv, irise = lv[keep], rise[keep]
     wb = eng.closure_weight(t, CLOSURE_BILABIAL)
     g = total_gap(inten)
     scale = np.where(g > allowed, allowed / np.maximum(g, 1e-12), 1.0)
     inten = inten * (1.0 - wb * (1.0 - scale))[None, :]
-    extra = np.interp(r0 + total_gap(inten), rise, lv) - press
+    extra = np.interp(np.minimum(r0 + total_gap(inten), r_hi), irise, ilv) - base
     return inten, np.clip(extra, 0.0, max_extra)
+
+
+#: half-width (FAP units) of the C¹ ramp that starts handing a closure's lower-lip excess to the upper lip
+TRANSFER_RAMP = 4.0
+
+
+def _soft_excess(x: np.ndarray, h: float) -> np.ndarray:
+    """C¹ ramp: 0 for x ≤ −h, x for x ≥ h, a parabola between (so it never hands over less than max(x, 0))."""
+    y = np.clip(x + h, 0.0, None)
+    return np.where(y < 2 * h, y * y / (4 * h), y - h)
+
+
+def _lip_transfer(eng: Coarticulator, t: np.ndarray, v: np.ndarray, cal: dict) -> None:
+    """Inside bilabial closures, hand what the lower lip cannot close to the upper lip (in place on the
+    channels ``v`` (T, C)).
+
+    The closure sets ``llip`` (FAP 5 and its group) to the jaw's pull minus ``ulip`` plus ``press``: when the
+    upper lip is raised or the jaw open, that goes beyond where the calibrated lower lip stops closing the gap
+    (``plateau_start`` of ``cal["fap5_response"]``: on a model whose lower lip pushes the upper lip ahead
+    beyond contact, more FAP 5 only pushes both lips up, and the pushes of one lip's FAPs add up).  The excess
+    beyond that value goes to ``ulip`` instead (FAP 4 lowers the upper lip by as much, scaled by the two
+    responses' initial slopes, up to where the upper lip stops closing in turn), weighted by the closure
+    weight through a C¹ ramp: the same gap closed, no lips pushed for nothing."""
+    from ..quality.lipsync import plateau_start
+    from .coarticulation import CLOSURE_BILABIAL
+
+    ch = eng.ch
+    if not cal.get("fap5_response") or not cal.get("fap4_response") or not {"ulip", "llip"} <= set(ch):
+        return
+    p5, p4 = plateau_start(cal["fap5_response"]), plateau_start(cal["fap4_response"])
+    if not math.isfinite(p5):
+        return
+    k5 = np.asarray(cal["fap5_response"][1], float)[1] / max(float(cal["fap5_response"][0][1]), 1e-12)
+    k4 = np.asarray(cal["fap4_response"][1], float)[1] / max(float(cal["fap4_response"][0][1]), 1e-12)
+    if not (k5 > 0 and k4 > 0):
+        return
+    wb = eng.closure_weight(t, CLOSURE_BILABIAL)
+    ul, ll = ch["ulip"], ch["llip"]
+    moved = wb * _soft_excess(v[:, ll] - p5, TRANSFER_RAMP)
+    room = np.maximum(p4 - v[:, ul], 0.0) if math.isfinite(p4) else np.inf
+    give = np.minimum(moved * (k5 / k4), room)
+    v[:, ll] -= give * (k4 / k5)
+    v[:, ul] += give
 
 
 def apply_visemes(stream: FapStream, segs) -> None:
@@ -181,8 +233,12 @@ def lipsync(timings: Timings, fps: float = 25.0, lang: str | PhonemeSet = "en", 
     jaw_gain: how far FAP 3 itself carries FP 2.3 (× P3 × MNS; default from the phoneme set, 0 = the MPEG-4
     open_jaw that leaves the lips alone); press: FAP 5 units beyond lip contact in a closure.
     calibration: the dict of ``mpeg4fa.quality.closure_calibration(model)``: its jaw_gain and press (unless
-    given explicitly), and its ``expression_gap`` — how far each expression table opens the lips — which
-    closures then cancel too (D5 adds expression and low-level displacements).
+    given explicitly); its gap-closing responses ``fap5_response`` / ``fap4_response``: inside closures the
+    lower lip is asked no more than it can close (where it pushes the upper lip ahead), the upper lip
+    closes the rest (:func:`_lip_transfer`); and its ``expression_gap`` — how far each expression table opens
+    the lips — which closures then cancel too (D5 adds expression and low-level displacements): with FAP 5
+    as far as it still closes, the rest by dipping the expression inside the closure
+    (:func:`_expression_closure`).
     Returns a stream with one frame per 1/fps over the timings' duration; FAPs driven by the phoneme set's
     channels are masked in every frame.
     """
@@ -203,12 +259,18 @@ def lipsync(timings: Timings, fps: float = 25.0, lang: str | PhonemeSet = "en", 
     stream = FapStream.empty(n, fps, name=name)
     t = stream.times
     marks = [x for x in (parse_bookmark(b) for b in timings.bookmarks) if x is not None] if expressions else []
-    extra = inten = None
+    inten = None
+    v = eng.evaluate(t)
+    _lip_transfer(eng, t, v, cal)
     if marks and cal.get("expression_gap") and (cal.get("fap5_response") or cal.get("fap5_per_unit", 0) > 0):
-        base = float(press if press is not None else pset.param("bilabial", "press", 6.0))
+        # the FAP 5 each closure sends by itself (press beyond contact, the jaw's pull, the upper lip's
+        # motion, after the hand-over to the upper lip): the compensation starts from there on the response
+        base = eng.faps(v)[:, 4]
         budget = float(pset.param("bilabial", "max_expression_compensation", 150.0))
         inten, extra = _expression_closure(eng, t, marks, cal, base, budget)
-    faps = eng.faps(eng.evaluate(t, closure_extra=extra))
+        v = eng.evaluate(t, closure_extra=extra)
+        _lip_transfer(eng, t, v, cal)
+    faps = eng.faps(v)
     m = eng.fap_mask()
     stream.values[:, m] = faps[:, m].astype(np.float32)
     stream.mask[:, m] = True
