@@ -4,7 +4,8 @@ Model: 10k vertices, one FaceDefTables for each of the 66 low-level FAPs, 4 inte
 the 10 % of vertices nearest a random centre (``mpeg4fa.model.build.synthetic_face``).  Stream: 10k frames,
 all 66 FAPs transmitted in every frame.
 
-* batch decode time (compiled kernel, and the numpy GEMM backend) vs this machine's roofline: max(output bytes ÷ memory-copy bandwidth, table flops ÷
+* batch decode time (compiled kernel, and the numpy GEMM backend) vs this machine's roofline — the first decode
+  of the process (fresh output pages) and the best of repeated decodes (pages recycled by the buffer pool): max(output bytes ÷ memory-copy bandwidth, table flops ÷
   float32 GEMM rate), both measured here; table flops = 2 × T × Σ_targets 3·K (the tables' non-zeros);
 * speed-up over the plain-loop reference decoder (``mpeg4fa.animate.reference``) on a frame subset, and the
   largest difference between the two;
@@ -25,7 +26,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mpeg4fa import decode  # noqa: E402
-from mpeg4fa.animate import kernel  # noqa: E402
+from mpeg4fa.animate import buffers, kernel  # noqa: E402
 from mpeg4fa.animate.reference import reference_decode  # noqa: E402
 from mpeg4fa.fap.stream import FapStream  # noqa: E402
 from mpeg4fa.model import FaceModel  # noqa: E402
@@ -82,11 +83,16 @@ def main() -> None:
     for b in backends:   # compile the plan and each backend's layout (not timed below)
         decode(model, st.__class__.empty(2), range_check="lenient", backend=b)
     t_plan = time.perf_counter() - t0
-    # the machine is shared: measure bandwidth, GEMM rate and each decode twice, interleaved; keep the best
+    # the first decode of a process writes into fresh pages (the OS zeroes each one on first write); later
+    # decodes of the same size write into pages the buffer pool (mpeg4fa.animate.buffers) recycled
+    buffers.release()
+    t0 = time.perf_counter()
+    anim = decode(model, st, range_check="lenient")
+    t_first = time.perf_counter() - t0
+    # the machine is shared: measure bandwidth, GEMM rate and each decode three times, interleaved; keep the best
     bw, gemm = 0.0, 0.0
     times = {b: float("inf") for b in backends}
-    anim = None
-    for _ in range(2):
+    for _ in range(3):
         bw, gemm = max(bw, copy_bandwidth()), max(gemm, gemm_rate())
         for b in backends:
             anim = None
@@ -99,6 +105,23 @@ def main() -> None:
     blocks = plan.blocks(0)
     gemm_flops = 2.0 * args.frames * sum(d.shape[0] * d.shape[1] for _, _, _, d in blocks)
     got_k = anim.meshes[0].points                       # the last decode (numpy backend)
+    # where the kernel's time goes: the same work into an output that is already paged in, and what a fresh
+    # output of that size costs this machine by itself (np.empty + one write pass, vs the write pass alone)
+    touched = fresh_fill = warm_fill = None
+    if len(backends) > 1:
+        from mpeg4fa.animate.decoder import _defaults, prepare
+
+        amp, _ = prepare(model, st, _defaults(range_check="lenient"))
+        kd = plan.kernel_data(0)
+        buf = np.empty((args.frames, 3 * n), np.float32)
+        kd.fill_amp(buf, amp)
+        touched = best(lambda: kd.fill_amp(buf, amp), 3)
+        del buf
+        fresh_fill = best(lambda: np.empty((args.frames, 3 * n), np.float32).fill(1.0), 2)
+        buf = np.empty((args.frames, 3 * n), np.float32)
+        buf.fill(0.0)
+        warm_fill = best(lambda: buf.fill(1.0), 2)
+        del buf
     if len(backends) > 1:
         k_vs_np = float(np.max(np.abs(decode(model, _slice(st, np.arange(64)), range_check="lenient",
                                              backend="kernel").meshes[0].points - got_k[:64])))
@@ -126,11 +149,18 @@ def main() -> None:
     print(f"stream: {args.frames} frames; output {out_bytes / 1e9:.2f} GB; table {table_flops / 1e9:.2f} GFLOP")
     print(f"roofline: max({out_bytes / bw:.3f} s memory, {table_flops / gemm:.3f} s flops) = {roof:.3f} s")
     roof_basis = max(out_bytes / bw, gemm_flops / gemm)
-    print(f"batch decode ({backends[0]}): {t_batch:.3f} s  -> {t_batch / roof:.2f} x roofline (target <= 2); "
+    print(f"first batch decode of the process (fresh pages, {backends[0]}): {t_first:.3f} s -> "
+          f"{t_first / roof:.2f} x roofline")
+    print(f"batch decode ({backends[0]}, pooled output pages): {t_batch:.3f} s  -> {t_batch / roof:.2f} x roofline "
+          f"(target <= 2); "
           f"{out_bytes / t_batch / 1e9:.1f} GB/s of output, {table_flops / t_batch / 1e9:.0f} GFLOP/s of table "
           f"non-zeros ({kernel.threads()} threads)" if backends[0] == "kernel" else
           f"batch decode (numpy; kernel not built: {kernel.unavailable_reason()}): {t_batch:.3f} s  -> "
           f"{t_batch / roof:.2f} x roofline (target <= 2)")
+    if touched is not None:
+        print(f"  kernel into an output already paged in: {touched:.3f} s -> {touched / roof:.2f} x roofline; a fresh "
+              f"{out_bytes / 1e9:.2f} GB array costs this machine {max(fresh_fill - warm_fill, 0):.3f} s of page "
+              f"faults by itself (np.empty + fill {fresh_fill:.3f} s vs fill {warm_fill:.3f} s)")
     if len(backends) > 1:
         print(f"  numpy GEMM backend: {times['numpy']:.3f} s -> {times['numpy'] / roof:.2f} x roofline; the kernel "
               f"is {times['numpy'] / t_batch:.1f} x faster; max |kernel - numpy| {k_vs_np:.1e}")

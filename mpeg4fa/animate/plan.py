@@ -18,6 +18,7 @@ from ..errors import Diagnostic
 from ..model import tables as _tab
 from ..model._geometry import axis_angle_to_quat, quat_mul, trs_affine
 from ..model.facemodel import FaceModel
+from . import buffers as _buffers
 from .animation import AnimatedMesh, Animation, DeformedCoord, MorphTarget, TransformTrack
 
 _NO_CH = _tab.N_CHANNELS  # index of the all-zero amplitude column
@@ -286,7 +287,7 @@ class _Plan:
             cp = self.coords[m.coord]
             d = self.inst[mi]
             n = cp.neutral.shape[0]
-            pts = np.empty((t, n, 3), np.float32)
+            pts = _buffers.empty((t, n, 3), np.float32)      # large outputs: recycled pages (buffers.py)
             if use_kernel:
                 kd = self.kernel_data(mi)
                 if cp.n_t:

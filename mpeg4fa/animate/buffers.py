@@ -1,0 +1,87 @@
+"""A buffer pool for the decoder's large outputs (the way video decoders recycle frame buffers).
+
+A fresh multi-GB NumPy array is paged in by the operating system on first write: on the development machine
+that costs as much as the decode itself (the kernel zeroes every page).  :func:`empty` hands out arrays whose
+memory comes back to the pool when the last array or view using it is garbage-collected, so the next decode
+of a similar size writes into pages that are already mapped.  Only buffers of at least ``MIN_BYTES`` are
+pooled, the pool keeps at most ``MPEG4FA_POOL_BYTES`` (default 2 GiB) of idle memory, and
+:func:`release` gives it all back; ``MPEG4FA_POOL_BYTES=0`` disables pooling.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+
+import numpy as np
+
+MIN_BYTES = 32 * 1024 * 1024
+_DEFAULT_CAP = 2 * 1024 ** 3
+
+_lock = threading.Lock()
+_idle: list[np.ndarray] = []          # raw uint8 buffers, most recently returned last
+
+
+def capacity() -> int:
+    """Bytes of idle memory the pool may keep (``MPEG4FA_POOL_BYTES``, default 2 GiB; 0 disables it)."""
+    env = os.environ.get("MPEG4FA_POOL_BYTES")
+    if env is not None and env.strip().isdigit():
+        return int(env)
+    return _DEFAULT_CAP
+
+
+def idle_bytes() -> int:
+    with _lock:
+        return sum(b.nbytes for b in _idle)
+
+
+def release() -> int:
+    """Give every idle buffer back to the operating system; returns the bytes released."""
+    with _lock:
+        n = sum(b.nbytes for b in _idle)
+        _idle.clear()
+    return n
+
+
+class _Lease:
+    """Owner of one raw buffer while arrays use it (their ``base``); returns it to the pool when collected."""
+
+    __slots__ = ("raw", "__array_interface__", "__weakref__")
+
+    def __init__(self, raw: np.ndarray, shape: tuple[int, ...], dtype: np.dtype) -> None:
+        self.raw = raw
+        self.__array_interface__ = {"shape": shape, "typestr": dtype.str, "data": (raw.ctypes.data, False),
+                                    "strides": None, "version": 3}
+
+    def __del__(self) -> None:
+        raw = self.raw
+        self.raw = None
+        if raw is None or _lock is None:          # interpreter shutdown
+            return
+        cap = capacity()
+        with _lock:
+            _idle.append(raw)
+            total = sum(b.nbytes for b in _idle)
+            while _idle and total > cap:          # drop the oldest idle buffers beyond the cap
+                total -= _idle.pop(0).nbytes
+
+
+def empty(shape: tuple[int, ...], dtype: np.dtype | type = np.float32) -> np.ndarray:
+    """Like ``np.empty(shape, dtype)`` (C order, uninitialised), from the pool when large enough."""
+    dtype = np.dtype(dtype)
+    shape = tuple(int(s) for s in shape)
+    nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+    if nbytes < MIN_BYTES or capacity() <= 0:
+        return np.empty(shape, dtype)
+    raw = None
+    with _lock:
+        # the smallest idle buffer that fits and wastes at most a quarter of itself
+        best = -1
+        for i, b in enumerate(_idle):
+            if nbytes <= b.nbytes <= nbytes + nbytes // 4 and (best < 0 or b.nbytes < _idle[best].nbytes):
+                best = i
+        if best >= 0:
+            raw = _idle.pop(best)
+    if raw is None:
+        raw = np.empty(nbytes, np.uint8)
+    return np.asarray(_Lease(raw, shape, dtype))
