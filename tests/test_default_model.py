@@ -141,8 +141,6 @@ def test_eyelids_close_completely(model, fp_where):
 
 def test_closed_eye_hides_the_eyeball(model, fp_where):
     """Rays from the front into the eye opening hit the lid before the eyeball when FAP 19/20 = 1024."""
-    import igl
-
     closed = _deform(model, {19: 1024, 20: 1024})
     names = [m.name for m in model.meshes]
     skin = names.index("Skin")
@@ -154,11 +152,100 @@ def test_closed_eye_hides_the_eyeball(model, fp_where):
         for dx in np.linspace(-9, 9, 7):
             for dy in np.linspace(-5, 5, 5):
                 src = np.array([c[0] + dx, c[1] + dy, c[2] + 60.0])
-                he = igl.ray_mesh_intersect(src, np.array([0.0, 0.0, -1.0]), Ve, Fe, True)
-                if not he:
+                he = _first_hit(src, (0.0, 0.0, -1.0), Ve, Fe)
+                if not np.isfinite(he):
                     continue
-                hs = igl.ray_mesh_intersect(src, np.array([0.0, 0.0, -1.0]), closed[skin], Fs, True)
-                assert hs and hs[0][1] < he[0][1], (side, dx, dy)
+                hs = _first_hit(src, (0.0, 0.0, -1.0), closed[skin], Fs)
+                assert hs < he, (side, dx, dy)
+
+
+def _first_hit(src, direction, V, F) -> float:
+    """Distance to the nearest hit of a ray on (V, F), inf if none.  (All hits: with first=True igl returns an
+    uninitialised hit when the ray misses.)"""
+    import igl
+
+    h = igl.ray_mesh_intersect(np.asarray(src, np.float64), np.asarray(direction, np.float64), V, F, False)
+    return min(float(x[1]) for x in h) if h else np.inf
+
+
+@pytest.mark.parametrize("faps", [{3: 600}, {3: 1080}, {3: 1080, 5: -600, 52: -600}, {3: 600, 5: -600, 52: -600}])
+def test_open_jaw_keeps_teeth_and_tongue_behind_the_skin(model, fp_where, faps):
+    """FAP 3 carries the lower teeth and tongue down behind the lip, which stays (MPEG-4: FAP 3 does not move
+    the lip contour): below the decoded lower lip no rigid part may come through the chin skin.  Rays from the
+    front through every lower-teeth and tongue vertex below the decoded inner lower-lip contour (the mouth
+    opening is above it) must meet the skin before that part."""
+    pts = _deform(model, faps)
+    names = [m.name for m in model.meshes]
+    si = names.index("Skin")
+    S, Fs = pts[si], np.asarray(model.meshes[si].faces, np.int64)
+    contour = np.array([_fp(pts, fp_where, lab) for lab in ("2.5", "2.9", "2.3", "2.8", "2.4")])
+    order = np.argsort(contour[:, 0])
+    cx, cy = contour[order, 0], contour[order, 1]
+    top = float(S[:, 2].max()) + 10.0
+    back = np.array([0.0, 0.0, -1.0])
+    checked = 0
+    for part in ("LowerTeeth", "Tongue"):
+        pi = names.index(part)
+        P, Fp = pts[pi], np.asarray(model.meshes[pi].faces, np.int64)
+        below = (P[:, 0] > cx[0]) & (P[:, 0] < cx[-1]) & (P[:, 1] < np.interp(P[:, 0], cx, cy) - 1.0)
+        for v in P[below]:
+            src = (v[0], v[1], top)
+            t_part = _first_hit(src, back, P, Fp)
+            assert np.isfinite(t_part)
+            t_skin = _first_hit(src, back, S, Fs)
+            assert t_skin < t_part, (part, faps, v.round(2).tolist(), t_skin - t_part)
+            checked += 1
+    assert checked > 100           # the teeth are below the lip at these openings
+
+
+def test_raised_brow_keeps_the_eye_opening_rim(model, fp_where):
+    """Brows raised (FAPs 31, 33, 35 and mirrors at +256 ENS): the brow moves by about P x ENS, the skin at the
+    rim of the eye opening (just above the upper-lid margin 3.1, where the lid shell meets the skin) by at most a
+    fifth of that, and the lid skin between them (3.13) in between: the lid skin stretches, the opening keeps
+    its shape (no band of socket shows above the lid)."""
+    import igl
+
+    ens = model.fapu["ENS0"] / 1024.0
+    P = 256.0
+    faps = {f: P for f in (31, 32, 33, 34, 35, 36)}
+    neutral, raised = _deform(model, {}), _deform(model, faps)
+    names = [m.name for m in model.meshes]
+    si = names.index("Skin")
+    F = np.asarray(model.meshes[si].faces, np.int64)
+    brow = _fp(raised, fp_where, "4.3")[1] - _fp(neutral, fp_where, "4.3")[1]
+    assert brow > 0.8 * P * ens
+    lid = _fp(raised, fp_where, "3.13")[1] - _fp(neutral, fp_where, "3.13")[1]
+    assert 0.0 < lid < brow
+    for lab in ("3.1", "3.2"):
+        m = _fp(neutral, fp_where, lab)
+        src = np.array([m[0], m[1] + 2.5, m[2] + 60.0])
+        hits = igl.ray_mesh_intersect(src, np.array([0.0, 0.0, -1.0]), neutral[si], F, False)
+        assert hits
+        fid, _, u, v = min(hits, key=lambda h: h[1])
+        bary = np.array([1.0 - u - v, u, v])
+        rim0, rim1 = bary @ neutral[si][F[fid]], bary @ raised[si][F[fid]]
+        assert np.linalg.norm(rim1 - rim0) < 0.2 * brow, (lab, rim1 - rim0)
+
+
+@pytest.mark.parametrize("fap_id", [37, 38, 61, 62])
+@pytest.mark.parametrize("value", [256.0, -256.0])
+def test_brow_squeeze_and_nose_stretch_leave_no_crease(model, fap_id, value):
+    """At the check amplitude (256 ES / ENS) no skin triangle is squeezed to less than a quarter of its area
+    (measured along its neutral normal): the fall-off is long enough that the squeezed brow or the widened
+    nostril wing shows no sharp crease (formerly 0.15 at FAP 37, 0.23 at FAP 61)."""
+    names = [m.name for m in model.meshes]
+    si = names.index("Skin")
+    F = np.asarray(model.meshes[si].faces, np.int64)
+    V0, V1 = _deform(model, {})[si], _deform(model, {fap_id: value})[si]
+
+    def normals(V):
+        return np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+
+    n0, n1 = normals(V0), normals(V1)
+    ratio = np.einsum("ij,ij->i", n0, n1) / np.maximum(np.einsum("ij,ij->i", n0, n0), 1e-12)
+    moved = np.linalg.norm(V1 - V0, axis=1)[F].max(axis=1) > 1e-6
+    assert moved.any()
+    assert ratio[moved].min() > 0.25, (fap_id, value, float(ratio[moved].min()))
 
 
 def test_jaw_opens_and_lips_part(model, fp_where):

@@ -22,6 +22,7 @@ import numpy as np
 from .. import spec
 from ..errors import ValidationError
 from . import weights as W
+from .jaw import interp_rows, jaw_clearance
 from .paths import _direction, _path, _rot_many, rotation_matrix  # noqa: F401  (rotation_matrix: tables.py)
 from .recipes import length
 from .rig import Rig, SkinGeometry
@@ -34,6 +35,8 @@ UNFOLD_ITERATIONS = 400
 UNFOLD_MARGIN = 1.3
 #: ... and across it at least this many times (a round patch rather than a narrow tongue of skin)
 UNFOLD_ROUND = 0.8
+#: (open_jaw, lips held) the chin moves fully from this many MW0 below the outer lower-lip contour
+JAW_LIP_GAP = 0.2
 
 
 @dataclass
@@ -144,16 +147,17 @@ class EffectBuilder:
                 if ae not in cache:
                     eye = r["kind"] == "eyelid"
                     rnd = float(r.get("rounding", 1.0))
+                    mg = float(r.get("margin", 0.0))
                     if group is not None:
                         key = (group, ae, tuple(np.round(path(ae), 9)))
                         if key not in self._group_env:
                             self._group_env[key] = self._unfold(w_pre, path, [ae], allow_eye=eye, rounding=rnd)
                         we = np.minimum(self._group_env[key] * (scale * share(ae)), 1.0)
                     else:
-                        we = self._unfold(w_pre, path, [ae], allow_eye=eye, rounding=rnd)
+                        we = self._unfold(w_pre, path, [ae], allow_eye=eye, rounding=rnd, margin=mg)
                         we = np.minimum(we * hs, 1.0)
                     if hat is not None and group is None:     # what the hat's own slope still folds
-                        we = self._unfold(we, path, [ae], allow_eye=eye, rounding=float(r.get("rounding", 1.0)))
+                        we = self._unfold(we, path, [ae], allow_eye=eye, rounding=rnd, margin=mg)
                     elif group is not None:     # a share's last flips: raised just enough, along the motion
                         frozen = ~g.main | (np.zeros(g.n, bool) if eye else g.eye_zone)
                         we = self._envelope(we, [np.broadcast_to(path(ae), (g.n, 3))], frozen, margin=1.02)
@@ -188,7 +192,7 @@ class EffectBuilder:
         return Effect(fap, [MeshMotion(self.rig.skin.name, idx, traj)], borders=borders)
 
     def _unfold(self, w: np.ndarray, path: Callable[[float], np.ndarray], amps: list[float],
-                allow_eye: bool = False, rounding: float = 1.0) -> np.ndarray:
+                allow_eye: bool = False, rounding: float = 1.0, margin: float = 0.0) -> np.ndarray:
         """Fold-free envelope of a weight (n,) for the translation ``w(x) D``.
 
         A triangle turns over when ``1 + D·∇w < 0`` (∇w: the weight's gradient on the triangle): the weight
@@ -198,12 +202,13 @@ class EffectBuilder:
         most goes up by what is missing, repeated to a fixed point (a max-plus dilation along the motion).
         So the fall-off becomes at least ``UNFOLD_MARGIN |D|`` long along D and stays as it was across it.
         Across the motion the weight may fall by at most 1 per ``rounding × UNFOLD_ROUND × |D|`` (rounding 0:
-        no such limit).  Lid shells and (except for eyelid FAPs) the eye sockets are never raised."""
+        no such limit).  Lid shells and (except for eyelid FAPs) the eye sockets are never raised.  ``margin``
+        (> 0) replaces ``UNFOLD_MARGIN`` (recipe key ``margin``: a longer fall-off, less compression)."""
         g = self.g
         disps = [np.broadcast_to(path(a), (g.n, 3)) for a in amps]
         frozen = ~g.main | (np.zeros(g.n, bool) if allow_eye else g.eye_zone)
         iso = rounding * UNFOLD_ROUND * max(float(np.linalg.norm(d[0])) for d in disps)
-        return self._envelope(w, disps, frozen, iso=iso)
+        return self._envelope(w, disps, frozen, iso=iso, margin=margin)
 
     def _check_amps(self, fap: int) -> list[float]:
         """The amplitudes (model units or radians) at which ``validate.motion`` checks FAP ``fap``."""
@@ -345,6 +350,15 @@ class EffectBuilder:
         active = g.main & inx & (dy < above) & (dy > -below) & front
         one = active & (np.abs(dy) < width)
         zero = active & ((dy > 0.85 * above) | (dy < -0.85 * below) | g.eye_zone)
+        if "rim_hold" in r:     # the rim of the eye opening stays too: the lid skin above it takes the stretch
+            from scipy.spatial import cKDTree
+
+            ez = np.nonzero(g.main & g.eye_zone)[0]
+            if len(ez):
+                dist, _ = cKDTree(g.V[ez]).query(g.V[active])
+                rim = np.zeros(g.n, bool)
+                rim[np.nonzero(active)[0]] = dist < self.L(r, "rim_hold", 0.0)
+                zero |= rim
         one &= ~zero
         fi = np.concatenate([np.nonzero(one)[0], np.nonzero(zero)[0]])
         fv = np.concatenate([np.ones(int(one.sum())), np.zeros(int(zero.sum()))])
@@ -474,6 +488,9 @@ class EffectBuilder:
             xc = max(abs(p("8.3")[0]), abs(p("8.4")[0]))
             t = (y - lo_in(x)) / np.minimum(lo_out(x) - lo_in(x), -1e-6)
             zero |= g.main & lower & ~g.interior & (np.abs(x) < xc) & (t >= -0.2) & (t <= 1.0)
+            # the lip stays: the chin moves fully only from JAW_LIP_GAP below the outer lip contour, so the
+            # skin between them stretches smoothly (not one row of triangles) over the lowered teeth
+            one &= g.interior | (lo_out(x) - y > JAW_LIP_GAP * mw)
         one &= ~zero
         fi = np.concatenate([np.nonzero(one)[0], np.nonzero(zero)[0]])
         fv = np.concatenate([np.ones(int(one.sum())), np.zeros(int(zero.sum()))])
@@ -507,15 +524,25 @@ class EffectBuilder:
             disps = [_rot_many(g.V, pivot, ax, np.full(g.n, rate * a)) - g.V + tr[None, :] * a
                      for a in self._check_amps(fap)]
             w = self._envelope(w, disps, ~g.main, margin=2.0)
-        idx = np.nonzero(w > 1e-3)[0]
+        borders = self._borders(r, fap)
+        g = self.g
+
+        def rigid(a: float, P: np.ndarray, wv: np.ndarray) -> np.ndarray:
+            return _rot_many(P, pivot, ax, wv * rate * a) - P + (wv[:, None] * tr[None, :]) * a
+
+        push = jaw_clearance(self, w, rigid, borders, float(self.L(r, "clearance", 2.5)))
+        idx = np.nonzero((w > 1e-3) | (np.abs(push).max(axis=0) > 1e-6))[0]
         ww = w[idx]
-        P0 = self.g.V[idx]
+        P0 = g.V[idx]
+        bx = np.asarray(borders, np.float64) * self.unit[fap]
+        pz = push[:, idx]                                      # (N, K) forward push at the borders
 
-        def traj(a: float, ww=ww, P0=P0) -> np.ndarray:
-            moved = _rot_many(P0, pivot, ax, ww * rate * a)
-            return moved - P0 + (ww[:, None] * tr[None, :]) * a
+        def traj(a: float, ww=ww, P0=P0, bx=bx, pz=pz) -> np.ndarray:
+            out = rigid(a, P0, ww)
+            out[:, 2] += interp_rows(a, bx, pz)
+            return out
 
-        e = Effect(fap, [MeshMotion(self.rig.skin.name, idx, traj)], borders=self._borders(r, fap))
+        e = Effect(fap, [MeshMotion(self.rig.skin.name, idx, traj)], borders=borders)
         if any(p.group == "jaw" for p in self.rig.parts):
             e.transforms.append(("jaw", 1, np.array([1.0, 0.0, 0.0, rate])))
             e.transforms.append(("jaw", 3, tr.copy()))
