@@ -413,3 +413,41 @@ def test_a_pressed_lip_pushes_the_other_lip(model, fp_where, fap_id, sign):
     light = _deform(model, {fap_id: 20.0})
     for other in (("2.3", "2.8", "2.9") if sign < 0 else ("2.2", "2.6", "2.7")):
         assert np.linalg.norm(_fp(light, fp_where, other) - _fp(neutral, fp_where, other)) < 1e-3, other
+
+
+@pytest.mark.parametrize("azimuth", [0.0, 35.0, -35.0])
+def test_closed_neutral_mouth_hides_the_teeth_at_the_corners(model, fp_where, azimuth):
+    """Neutral face (lips in contact, MPEG4-FBA.md §4.3): looking at a mouth corner from the front or from
+    the three-quarter view (35 degrees either side, the renderer's view), rays aimed at the teeth behind
+    the corner meet the skin first.  The lips meet all the way to the commissure, leaving only the lip
+    line itself (a gap under 0.3 mm either side of it, as in the middle of the mouth); a window of rays
+    ±0.3..1.5 mm off the lip line, 8 mm either side of each corner, is checked.  Without the skin the same
+    rays do reach the teeth (the window really looks at them)."""
+    pts = _deform(model, {})
+    names = [m.name for m in model.meshes]
+    si = names.index("Skin")
+    S, Fs = pts[si], np.asarray(model.meshes[si].faces, np.int64)
+    teeth = [(pts[names.index(n)], np.asarray(model.meshes[names.index(n)].faces, np.int64))
+             for n in ("UpperTeeth", "LowerTeeth")]
+    y_line = 0.5 * (_fp(pts, fp_where, "2.2")[1] + _fp(pts, fp_where, "2.3")[1])
+    a = np.radians(azimuth)
+    toward = np.array([np.sin(a), 0.0, np.cos(a)])            # toward the camera
+    right = np.cross(-toward, np.array([0.0, 1.0, 0.0]))
+    offsets = np.concatenate([np.arange(-1.5, -0.29, 0.15), np.arange(0.3, 1.51, 0.15)])
+    corners = [lab for lab in ("2.4", "2.5")                  # inner lip corners; the near one(s) only
+               if azimuth == 0.0 or np.sign(_fp(pts, fp_where, lab)[0]) == np.sign(azimuth)]
+    seen = blocked = 0
+    for lab in corners:
+        c = _fp(pts, fp_where, lab).copy()
+        c[1] = y_line
+        for v in offsets:
+            for u in np.arange(-8.0, 8.01, 0.5):
+                src = c + u * right + v * np.array([0.0, 1.0, 0.0]) + 150.0 * toward
+                t_teeth = min(_first_hit(src, -toward, V, F) for V, F in teeth)
+                if not np.isfinite(t_teeth):
+                    continue
+                seen += 1
+                t_skin = _first_hit(src, -toward, S, Fs)
+                assert t_skin < t_teeth, (lab, azimuth, round(float(u), 2), round(float(v), 2))
+                blocked += 1
+    assert seen > 40 and blocked == seen

@@ -64,15 +64,30 @@ def close_lips(V: np.ndarray) -> np.ndarray:
     """Bring the two lip surfaces of the slit together (neutral face: lips in contact, MPEG4-FBA.md §4.3).
 
     The slit is contoured wider than the voxel size so that the lips stay separate surfaces; here the
-    vertices near it move towards the lip line, leaving a gap of about 0.3 mm at the front."""
+    vertices near it move towards the lip line, leaving a gap of about 0.3 mm at the front.  The closure
+    reaches the commissures: its depth limit follows the front of the mouth cavity (which curves back towards
+    the corners, where the lips lie at z ~ 85 mm) instead of a constant depth, so that the slit is closed up
+    to the corner and the teeth cannot be seen through it from an oblique view.  Towards the corners a vertex
+    never crosses the lip line (the middle of the mouth is as before)."""
     out = V.copy()
     dy = V[:, 1] - H.MOUTH_Y
     ax = np.abs(V[:, 0])
-    fade_x = W.smoothstep((H.MOUTH_HALF_W + 2.5 - ax) / 5.0)
-    fade_z = W.smoothstep((V[:, 2] - (H.TEETH_FRONT_Z + 1.0)) / 2.5)
+    fade_x = W.smoothstep((H.MOUTH_HALF_W + 3.0 - ax) / 4.0)
+    corner = W.smoothstep((ax - 13.0) / 4.0)            # 0 in the middle of the mouth, 1 towards the corners
+    # depth limit: the teeth front + 1 mm in the middle; towards the corners the front of the mouth cavity
+    # (head.py: ellipsoid centre (0, -83, 72), radii (26, 18, 22)) - 0.5 mm, which curves back with the lips
+    q = 1.0 - (V[:, 0] / 26.0) ** 2 - ((V[:, 1] + 83.0) / 18.0) ** 2
+    z_front = 72.0 + 22.0 * np.sqrt(np.clip(q, 0.0, None))
+    z_mid = H.TEETH_FRONT_Z + 1.0
+    z_open = z_mid + corner * (np.minimum(z_mid, z_front - 0.5) - z_mid)
+    fade_z = W.smoothstep((V[:, 2] - z_open) / 2.5)
     k = 1.0 - W.smoothstep((np.abs(dy) - 1.7) / 3.4)
     c = (H.MOUTH_GAP + 0.55) * 0.82
-    out[:, 1] = V[:, 1] - np.sign(dy) * c * k * fade_x * fade_z
+    a = np.abs(dy) - c * k * fade_x * fade_z
+    # towards the corners a vertex never crosses the lip line: it keeps at least 15 % of its distance to it
+    # (monotone in |dy|: no fold where the slit's rounded end narrows into continuous skin)
+    a = a + corner * (np.maximum(a, 0.15 * np.abs(dy)) - a)
+    out[:, 1] = H.MOUTH_Y + np.sign(dy) * a
     return out
 
 
