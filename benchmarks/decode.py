@@ -17,6 +17,7 @@ Usage: ``python benchmarks/decode.py [--frames 10000] [--vertices 10000]``.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -96,9 +97,12 @@ def main() -> None:
         bw, gemm = max(bw, copy_bandwidth()), max(gemm, gemm_rate())
         for b in backends:
             anim = None
+            time.sleep(0.3)      # let BLAS worker threads (they spin after a GEMM) go idle before timing
             t0 = time.perf_counter()
             anim = decode(model, st, range_check="lenient", backend=b)
             times[b] = min(times[b], time.perf_counter() - t0)
+            if os.environ.get("DECODE_BENCH_VERBOSE"):
+                print(f"  {b}: {time.perf_counter() - t0:.3f} s", file=sys.stderr)
     roof = max(out_bytes / bw, table_flops / gemm)
     t_batch = times[backends[0]]
     plan = model._cache[("plan", "extrapolate", "fapu", "fapu")]

@@ -104,8 +104,13 @@ class KernelData:
         # c0 = clip(0, lo, hi) and the unit s_f (D3, D5)
         self.wp = None
         if weight_params is not None and len(indices):
-            self.wp = {"ch0": np.ascontiguousarray(weight_params["ch0"], np.int32),
-                       "ch1": np.ascontiguousarray(weight_params["ch1"], np.int32),
+            ch0 = np.asarray(weight_params["ch0"], np.int64)
+            ch1 = np.asarray(weight_params["ch1"], np.int64)
+            # only the channels some target reads are handed to the kernel (rows of its amplitude block)
+            self.channels = np.unique(np.concatenate([ch0, ch1[ch1 >= 0]]))
+            self.wp = {"ch0": np.searchsorted(self.channels, ch0).astype(np.int32),
+                       "ch1": np.where(ch1 >= 0, np.searchsorted(self.channels, np.maximum(ch1, 0)), -1
+                                       ).astype(np.int32),
                        **{k: np.ascontiguousarray(weight_params[k], np.float32)
                           for k in ("lo", "hi", "c0", "scale")}}
         self.n_vertices = n
@@ -185,8 +190,8 @@ class KernelData:
         if t == 0:
             return
         nb = (t + LANES - 1) // LANES
-        amp_t = np.zeros((amp.shape[1], nb * LANES), np.float32)
-        amp_t[:, :t] = amp.T
+        amp_t = np.zeros((self.channels.shape[0], nb * LANES), np.float32)
+        amp_t[:, :t] = amp[:, self.channels].T
         n_th = max(1, min(n_threads or threads(), nb))
         scratch = np.empty((n_th, self.n_targets * LANES), np.float32)
         ldo = flat.strides[0] // 4 if t > 1 else 3 * self.n_vertices

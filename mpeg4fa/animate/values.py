@@ -107,11 +107,11 @@ def amplitudes(low: np.ndarray, vis: np.ndarray, expr: np.ndarray, highlevel_amp
     a[:, 0:2] = 0.0
     scale = 1.0 / 63.0 if highlevel_amplitude == "unit" else 1.0
     v1, v2, b = vis[:, 0], vis[:, 1], vis[:, 2].astype(np.float64)
-    for v in range(1, 15):
+    for v in np.intersect1d(np.union1d(v1, v2), np.arange(1, 15)).tolist():    # the visemes that occur
         a[:, _tab.viseme_channel(v, 0)] = np.where(v1 == v, b, 0.0) * scale
         a[:, _tab.viseme_channel(v, 1)] = np.where(v2 == v, 63.0 - b, 0.0) * scale
     e1, i1, e2, i2 = expr[:, 0], expr[:, 1].astype(np.float64), expr[:, 2], expr[:, 3].astype(np.float64)
-    for e in range(1, 7):
+    for e in np.intersect1d(np.union1d(e1, e2), np.arange(1, 7)).tolist():     # the expressions that occur
         a[:, _tab.expression_channel(e, 0)] = np.where(e1 == e, i1, 0.0) * scale
         a[:, _tab.expression_channel(e, 1)] = np.where(e2 == e, i2, 0.0) * scale
     return a
