@@ -192,3 +192,24 @@ def test_cli_backend_flag_gives_the_same_file_and_says_which_ran(tmp_path, capsy
     for k in outs["numpy"]:
         if k.startswith("points_"):
             np.testing.assert_allclose(outs["kernel"][k], outs["numpy"][k], atol=2e-5, rtol=1e-5)
+
+
+def test_a_forked_child_decodes_after_the_parent_used_the_thread_pool():
+    # the child has none of the parent's worker threads: it must start its own (not wait for ghosts)
+    import multiprocessing as mp
+
+    model = FaceModel.from_scene(synthetic_face(400, faps=(3, 4), region=0.5))
+    stream = _stream(np.random.default_rng(2), 64, faps=(3, 4))
+    want = decode(model, stream, backend="kernel", range_check="lenient").meshes[0].points   # pool in use
+    ctx = mp.get_context("fork")
+    q = ctx.Queue()
+
+    def child():
+        q.put(decode(model, stream, backend="kernel", range_check="lenient").meshes[0].points)
+
+    p = ctx.Process(target=child)
+    p.start()
+    got = q.get(timeout=60)
+    p.join(timeout=60)
+    assert p.exitcode == 0
+    np.testing.assert_array_equal(got, want)

@@ -22,6 +22,17 @@ _lock = threading.Lock()
 _idle: list[np.ndarray] = []          # raw uint8 buffers, most recently returned last
 
 
+def _reset_in_child() -> None:
+    """After fork: a fresh lock (another thread may have held the parent's) and an empty pool."""
+    global _lock
+    _lock = threading.Lock()
+    _idle.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_reset_in_child)
+
+
 def capacity() -> int:
     """Bytes of idle memory the pool may keep (``MPEG4FA_POOL_BYTES``, default 2 GiB; 0 disables it)."""
     env = os.environ.get("MPEG4FA_POOL_BYTES")

@@ -29,6 +29,16 @@ _lib_error: str | None = None
 _pool: ThreadPoolExecutor | None = None
 
 
+def _forget_pool_in_child() -> None:
+    """A forked child has no worker threads: it must not reuse the parent's executor (it would wait forever)."""
+    global _pool
+    _pool = None
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_pool_in_child)
+
+
 def _candidates() -> list[Path]:
     """Where the built library may be: next to this module (installed package), else in an installed copy of
     mpeg4fa on sys.path (running from a source checkout whose wheel is installed in the venv)."""
