@@ -209,7 +209,11 @@ def test_a_forked_child_decodes_after_the_parent_used_the_thread_pool():
 
     p = ctx.Process(target=child)
     p.start()
-    got = q.get(timeout=60)
-    p.join(timeout=60)
+    try:
+        got = q.get(timeout=60)
+        p.join(timeout=60)
+    finally:
+        if p.is_alive():          # a hung child must not outlive the test
+            p.kill()
     assert p.exitcode == 0
     np.testing.assert_array_equal(got, want)
