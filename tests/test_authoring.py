@@ -321,3 +321,21 @@ def test_lip_split_stays_fold_free_and_narrow_at_small_values():
         assert ((p >= 0) & (p <= 1)).all() and (np.diff(p) <= 1e-12).all()
         slope = np.max(np.abs(np.diff(p) / np.diff(t * height)))
         assert slope * dn <= 1.0 / margin, (dn, slope * dn)
+
+
+def test_segments_shape_positive_and_negative_values_apart():
+    """Recipe ``segments``: a positive ``to`` shapes positive values only, a negative ``to`` negative values only
+    (direction = that of positive motion).  Lowered brow (faps.toml, FAP 31): full rate down to -64, then a
+    quarter; hand-computed with FAPU 0.05 per unit: at -256: 64 x 0.05 + 192 x 0.05 x 0.25 = 5.6 down."""
+    from mpeg4fa.authoring.paths import _path
+
+    r = {"direction": "up", "segments": [{"to": -64, "direction": "up"},
+                                          {"to": -256, "direction": "up", "scale": 0.25}]}
+    g = _path(r, 31, 0.05)
+    np.testing.assert_allclose(g(100 * 0.05), [0, 5.0, 0])          # positive values: linear
+    np.testing.assert_allclose(g(-32 * 0.05), [0, -1.6, 0])
+    np.testing.assert_allclose(g(-256 * 0.05), [0, -5.6, 0])
+    np.testing.assert_allclose(g(-512 * 0.05), [0, -5.6 - 256 * 0.05 * 0.25, 0])    # the last rate goes on
+    lip = _path({"direction": "down", "segments": [{"to": 24}, {"to": 600, "scale": 0.5}]}, 4, 0.1)
+    np.testing.assert_allclose(lip(-10 * 0.1), [0, 1.0, 0])          # negative values of a positive-only shape
+    np.testing.assert_allclose(lip(124 * 0.1), [0, -2.4 - 5.0, 0])

@@ -451,3 +451,81 @@ def test_closed_neutral_mouth_hides_the_teeth_at_the_corners(model, fp_where, az
                 assert t_skin < t_teeth, (lab, azimuth, round(float(u), 2), round(float(v), 2))
                 blocked += 1
     assert seen > 40 and blocked == seen
+
+
+def _skin(model):
+    names = [m.name for m in model.meshes]
+    si = names.index("Skin")
+    return si, np.asarray(model.meshes[si].faces, np.int64)
+
+
+def _area_ratio(V0, V1, F):
+    """Per triangle: its area after the motion measured along its neutral normal, over its neutral area (<= 0:
+    turned over)."""
+    n0 = np.cross(V0[F[:, 1]] - V0[F[:, 0]], V0[F[:, 2]] - V0[F[:, 0]])
+    n1 = np.cross(V1[F[:, 1]] - V1[F[:, 0]], V1[F[:, 2]] - V1[F[:, 0]])
+    return np.einsum("ij,ij->i", n0, n1) / np.maximum(np.einsum("ij,ij->i", n0, n0), 1e-12)
+
+
+@pytest.mark.parametrize("fap_id", [31, 32, 33, 34, 35, 36])
+def test_lowered_brow_keeps_the_eye_corners_and_the_rim(model, fp_where, fap_id):
+    """A brow lowered to -256 ENS comes down (the lead point by more than 0.3 x 64 ENS units) and bunches the
+    skin above the eye, but no triangle within one IRISD0 of an eye corner (3.7, 3.8, 3.11, 3.12) shrinks below
+    0.35 of its area (formerly 0.04 at FAP 33/34) and the rim of the eye opening just above the upper-lid margin
+    (3.1 / 3.2) moves by less than a fifth of the brow (formerly pulled down with it over the iris)."""
+    import igl
+
+    si, F = _skin(model)
+    ens = model.fapu["ENS0"] / 1024.0
+    neutral, lowered = _deform(model, {}), _deform(model, {fap_id: -256.0})
+    lead = spec.fap(fap_id).fdp_point
+    brow = _fp(lowered, fp_where, lead)[1] - _fp(neutral, fp_where, lead)[1]
+    assert brow < -0.3 * 64.0 * ens, brow
+    V0, V1 = neutral[si], lowered[si]
+    centre = V0[F].mean(axis=1)
+    near = np.zeros(len(F), bool)
+    for lab in ("3.7", "3.8", "3.11", "3.12"):
+        near |= np.linalg.norm(centre - _fp(neutral, fp_where, lab), axis=1) < model.fapu["IRISD0"]
+    assert near.sum() > 20
+    ratio = _area_ratio(V0, V1, F)
+    assert ratio[near].min() > 0.35, float(ratio[near].min())
+    assert ratio.min() > 0.25, float(ratio.min())
+    lab = "3.1" if fap_id % 2 else "3.2"
+    m = _fp(neutral, fp_where, lab)
+    src = np.array([m[0], m[1] + 2.5, m[2] + 60.0])
+    hits = igl.ray_mesh_intersect(src, np.array([0.0, 0.0, -1.0]), V0, F, False)
+    assert hits
+    fid, _, u, v = min(hits, key=lambda h: h[1])
+    bary = np.array([1.0 - u - v, u, v])
+    rim = np.linalg.norm(bary @ V1[F[fid]] - bary @ V0[F[fid]])
+    assert rim < 0.2 * abs(brow), (rim, brow)
+
+
+def test_all_brows_lowered_turn_no_triangle_over(model):
+    """FAPs 31-36 together at -256 ENS (the whole brows lowered): no skin triangle turns over (formerly some
+    did, down to -0.76 of their area)."""
+    si, F = _skin(model)
+    V0 = _deform(model, {})[si]
+    V1 = _deform(model, {f: -256.0 for f in range(31, 37)})[si]
+    assert _area_ratio(V0, V1, F).min() > 0.0
+
+
+@pytest.mark.parametrize("fap_id", [37, 38])
+def test_brow_squeeze_fades_out_below_the_hairline(model, fp_where, fap_id):
+    """A brow squeezed at +256 ES moves its inner end by about P x ES, and the skin of the upper forehead (the
+    upper half between the brow's inner end and the hairline point 11.1, within 0.25 ES0 of the mid-line) by
+    less than a tenth of that: the fold between the brows fades out upward instead of running as a crease up to
+    the hairline (formerly two thirds of the brow's motion halfway up)."""
+    si, _ = _skin(model)
+    es = model.fapu["ES0"] / 1024.0
+    neutral, squeezed = _deform(model, {}), _deform(model, {fap_id: 256.0})
+    lead = spec.fap(fap_id).fdp_point
+    brow = np.linalg.norm(_fp(squeezed, fp_where, lead) - _fp(neutral, fp_where, lead))
+    assert brow > 0.8 * 256.0 * es
+    V0, V1 = neutral[si], squeezed[si]
+    top = _fp(neutral, fp_where, "11.1")
+    y0 = 0.5 * (_fp(neutral, fp_where, lead)[1] + top[1])
+    upper = (V0[:, 1] > y0) & (V0[:, 1] < top[1]) & (np.abs(V0[:, 0]) < 0.25 * model.fapu["ES0"]) & (
+        V0[:, 2] > top[2] - 0.3 * model.fapu["ES0"])
+    assert upper.sum() > 10
+    assert np.linalg.norm(V1 - V0, axis=1)[upper].max() < 0.1 * brow

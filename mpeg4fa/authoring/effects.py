@@ -102,14 +102,16 @@ class EffectBuilder:
         return w
 
     def _mesh_translate(self, r: dict[str, Any], w: np.ndarray, fap: int, hat: np.ndarray | None = None,
-                        share: Callable[[float], np.ndarray] | None = None, group: str | None = None
-                        ) -> Effect:
+                        share: Callable[[float], np.ndarray] | None = None, group: str | None = None,
+                        hold: np.ndarray | None = None, fade: np.ndarray | None = None) -> Effect:
         """Translation of the skin by weight × the lead path.  ``hat`` (n,): the partition of unity along x
         that multiplies ``w``; the fold-free envelope widens ``w`` before the hat is applied, so FAPs of one
         partition used together still add up to one (widened) lip or brow instead of each dragging its own.
         ``group`` (lip groups): ``w`` is the weight the whole group shares, its envelope is computed once per
         group and amplitude; ``share(a)`` (n,) is this FAP's part of it at amplitude a (model units; the
-        group's shares sum to 1 at every a, ``share(0)`` = ``hat``)."""
+        group's shares sum to 1 at every a, ``share(0)`` = ``hat``).  ``hold`` (n,) bool: vertices the
+        fold-free widening never raises (the brows' eye-opening rim, ``rim_hold``); ``fade`` (n,) in [0, 1]:
+        multiplies the widened weights (constant along the motion, so it adds no compression: ``fade_above``)."""
         g = self.g
         h = np.ones(g.n) if hat is None else hat
         wf = w * h
@@ -154,10 +156,10 @@ class EffectBuilder:
                             self._group_env[key] = self._unfold(w_pre, path, [ae], allow_eye=eye, rounding=rnd)
                         we = np.minimum(self._group_env[key] * (scale * share(ae)), 1.0)
                     else:
-                        we = self._unfold(w_pre, path, [ae], allow_eye=eye, rounding=rnd, margin=mg)
+                        we = self._unfold(w_pre, path, [ae], allow_eye=eye, rounding=rnd, margin=mg, hold=hold)
                         we = np.minimum(we * hs, 1.0)
                     if hat is not None and group is None:     # what the hat's own slope still folds
-                        we = self._unfold(we, path, [ae], allow_eye=eye, rounding=rnd, margin=mg)
+                        we = self._unfold(we, path, [ae], allow_eye=eye, rounding=rnd, margin=mg, hold=hold)
                     elif group is not None:     # a share's last flips: raised just enough, along the motion
                         frozen = ~g.main | (np.zeros(g.n, bool) if eye else g.eye_zone)
                         we = self._envelope(we, [np.broadcast_to(path(ae), (g.n, 3))], frozen, margin=1.02)
@@ -166,6 +168,8 @@ class EffectBuilder:
                         if not bulge or not self._turns_over(we, path, bulge, [ae]):
                             break
                         bulge = 0.5 * bulge if i < 3 else 0.0
+                    if fade is not None:       # (the product's last flips on skew triangles: raised again)
+                        we = self._unfold(we * fade, path, [ae], allow_eye=eye, rounding=0.0, margin=mg, hold=hold)
                     cache[ae] = (we, bulge)
                 shapes[bd] = cache[ae]
         wall = np.max(np.stack([sh[0] for sh in shapes.values()]), axis=0)
@@ -192,7 +196,8 @@ class EffectBuilder:
         return Effect(fap, [MeshMotion(self.rig.skin.name, idx, traj)], borders=borders)
 
     def _unfold(self, w: np.ndarray, path: Callable[[float], np.ndarray], amps: list[float],
-                allow_eye: bool = False, rounding: float = 1.0, margin: float = 0.0) -> np.ndarray:
+                allow_eye: bool = False, rounding: float = 1.0, margin: float = 0.0,
+                hold: np.ndarray | None = None) -> np.ndarray:
         """Fold-free envelope of a weight (n,) for the translation ``w(x) D``.
 
         A triangle turns over when ``1 + D·∇w < 0`` (∇w: the weight's gradient on the triangle): the weight
@@ -203,10 +208,13 @@ class EffectBuilder:
         So the fall-off becomes at least ``UNFOLD_MARGIN |D|`` long along D and stays as it was across it.
         Across the motion the weight may fall by at most 1 per ``rounding × UNFOLD_ROUND × |D|`` (rounding 0:
         no such limit).  Lid shells and (except for eyelid FAPs) the eye sockets are never raised.  ``margin``
-        (> 0) replaces ``UNFOLD_MARGIN`` (recipe key ``margin``: a longer fall-off, less compression)."""
+        (> 0) replaces ``UNFOLD_MARGIN`` (recipe key ``margin``: a longer fall-off, less compression); ``hold``
+        (n,) bool vertices are never raised either."""
         g = self.g
         disps = [np.broadcast_to(path(a), (g.n, 3)) for a in amps]
         frozen = ~g.main | (np.zeros(g.n, bool) if allow_eye else g.eye_zone)
+        if hold is not None:
+            frozen = frozen | hold
         iso = rounding * UNFOLD_ROUND * max(float(np.linalg.norm(d[0])) for d in disps)
         return self._envelope(w, disps, frozen, iso=iso, margin=margin)
 
@@ -350,6 +358,7 @@ class EffectBuilder:
         active = g.main & inx & (dy < above) & (dy > -below) & front
         one = active & (np.abs(dy) < width)
         zero = active & ((dy > 0.85 * above) | (dy < -0.85 * below) | g.eye_zone)
+        rim = None
         if "rim_hold" in r:     # the rim of the eye opening stays too: the lid skin above it takes the stretch
             from scipy.spatial import cKDTree
 
@@ -359,6 +368,8 @@ class EffectBuilder:
                 rim = np.zeros(g.n, bool)
                 rim[np.nonzero(active)[0]] = dist < self.L(r, "rim_hold", 0.0)
                 zero |= rim
+        if rim is not None:     # ... and the full-weight band starts at the brow line: the lid skin below it is
+            one &= dy > -0.2 * width     # all of the strip that a lowered brow compresses towards the held rim
         one &= ~zero
         fi = np.concatenate([np.nonzero(one)[0], np.nonzero(zero)[0]])
         fv = np.concatenate([np.ones(int(one.sum())), np.zeros(int(zero.sum()))])
@@ -374,7 +385,11 @@ class EffectBuilder:
             w = w * W.smoothstep(lat_in / max(hi_x - lo_x - reach, 1e-6) * 2.0)
         if "hat" in r:      # (brows: the envelope widens the band with its hat; fold-free that way)
             w *= g.hat(list(r["hat"]), r["lead"])
-        return self._mesh_translate(r, w, fap)
+        fade = None
+        if "fade_above" in r:   # fades upward (in y alone, from the line's highest point) after the widening:
+            fa = self.L(r, "fade_above", 0.0)            # a shear across a sideways motion, no fold
+            fade = W.smoothstep((float(np.max(ys)) + fa - g.V[:, 1]) / max(fa, 1e-6))
+        return self._mesh_translate(r, w, fap, hold=rim, fade=fade)     # (a lowered brow never drags the rim down)
 
     def _k_lip(self, r: dict[str, Any]) -> Effect:
         """Lip FAPs: the lip band between the inner and outer contour carries a vertical profile (inner FAPs

@@ -53,29 +53,37 @@ def _direction(recipe: dict[str, Any], fap: int) -> np.ndarray:
 
 def _path(recipe: dict[str, Any], fap: int, fapu_f: float) -> Callable[[float], np.ndarray]:
     """G(a): the lead point's displacement (model units) at amplitude a, from ``direction`` and the optional
-    non-linear ``segments`` (each: ``to`` = FAP value where it ends, ``direction``, ``scale``)."""
+    non-linear ``segments`` (each: ``to`` = FAP value where it ends, ``direction``, ``scale``).  Segments with a
+    positive ``to`` shape positive values, those with a negative ``to`` negative values (their ``direction``,
+    like the recipe's, is that of positive motion: a negative value moves against it)."""
     d0 = _direction(recipe, fap) * float(recipe.get("amplitude", 1.0))
     segs = recipe.get("segments", [])
     if not segs:
         return lambda a: d0 * a
-    pieces = []          # (start a, end a, slope vector) for a >= 0 side
-    start = 0.0
-    for seg in segs:
-        end = float(seg["to"]) * fapu_f
-        dv = _direction({"direction": seg.get("direction", recipe.get("direction"))}, fap)
-        pieces.append((start, end, dv * float(seg.get("scale", 1.0)) * float(recipe.get("amplitude", 1.0))))
-        start = end
-    last = pieces[-1][2]
+
+    def pieces_of(sel: list) -> list[tuple[float, float, np.ndarray]]:
+        out, start = [], 0.0          # (start |a|, end |a|, slope vector) per segment, by increasing |a|
+        for seg in sorted(sel, key=lambda s: abs(float(s["to"]))):
+            end = abs(float(seg["to"])) * fapu_f
+            dv = _direction({"direction": seg.get("direction", recipe.get("direction"))}, fap)
+            out.append((start, end, dv * float(seg.get("scale", 1.0)) * float(recipe.get("amplitude", 1.0))))
+            start = end
+        return out
+
+    pos = pieces_of([s for s in segs if float(s["to"]) > 0])
+    neg = pieces_of([s for s in segs if float(s["to"]) < 0])
 
     def g(a: float) -> np.ndarray:
-        if a <= 0:
+        pieces = pos if a > 0 else neg
+        if a == 0 or not pieces:
             return d0 * a
+        sgn, m = float(np.sign(a)), abs(a)
         out = np.zeros(3)
         for lo, hi, sl in pieces:
-            if a > lo:
-                out += sl * (min(a, hi) - lo)
-        if a > pieces[-1][1]:
-            out += last * (a - pieces[-1][1])
-        return out
+            if m > lo:
+                out += sl * (min(m, hi) - lo)
+        if m > pieces[-1][1]:
+            out += pieces[-1][2] * (m - pieces[-1][1])
+        return sgn * out
 
     return g
