@@ -118,8 +118,8 @@ def main() -> None:
         amp, _ = prepare(model, st, _defaults(range_check="lenient"))
         kd = plan.kernel_data(0)
         buf = np.empty((args.frames, 3 * n), np.float32)
-        kd.fill_amp(buf, amp)
-        touched = best(lambda: kd.fill_amp(buf, amp), 3)
+        kd.fill(buf, amp)
+        touched = best(lambda: kd.fill(buf, amp), 3)
         del buf
         fresh_fill = best(lambda: np.empty((args.frames, 3 * n), np.float32).fill(1.0), 2)
         buf = np.empty((args.frames, 3 * n), np.float32)

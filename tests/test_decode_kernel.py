@@ -118,22 +118,18 @@ def test_threads_and_blocks_give_identical_results(seed, t, n_threads):
     from mpeg4fa.animate.decoder import _defaults, prepare
 
     amp, _ = prepare(model, stream, _defaults(range_check="lenient"))
-    w = (cp.lengths(amp) * cp.scale).astype(np.float32)
     one = np.full((t, 3 * 200), np.nan, np.float32)
     many = np.full((t, 3 * 200), np.nan, np.float32)
-    kd.fill(one, w, 1)
-    kd.fill(many, w, n_threads)
+    kd.fill(one, amp, 1)
+    kd.fill(many, amp, n_threads)
     assert np.isfinite(one).all()
     np.testing.assert_array_equal(one, many)
-    # weights computed in the kernel's threads from the amplitudes (float32) ≈ the numpy weights
-    from_amp = np.full((t, 3 * 200), np.nan, np.float32)
-    kd.fill_amp(from_amp, amp, n_threads)
-    np.testing.assert_allclose(from_amp, one, atol=2e-6, rtol=1e-6)
-    # and the same numbers as a float64 sum over the (vertex, target) pairs, written here
+    # and the same numbers as a float64 sum over the (vertex, target) pairs of the numpy weights, written here
+    w = cp.lengths(amp) * cp.scale
     want = np.tile(cp.neutral.reshape(-1), (t, 1)).astype(np.float64)
     for j, (idx, d) in enumerate(zip(cp.target_indices, cp.target_disp)):
         for c in range(3):
-            want[:, 3 * idx + c] += w[:, j:j + 1].astype(np.float64) * d[None, :, c]
+            want[:, 3 * idx + c] += w[:, j:j + 1] * d[None, :, c]
     np.testing.assert_allclose(one, want, atol=1e-5)
 
 
@@ -143,11 +139,13 @@ def test_strided_rows_write_only_their_columns():
     pl = model._cache[("plan", "extrapolate", "fapu", "fapu")]
     kd = pl.kernel_data(0)
     big = np.full((20, 3 * 100 + 7), -1.0, np.float32)
-    w = np.linspace(-1, 1, 20 * pl.coords[0].n_t, dtype=np.float32).reshape(20, -1)
-    kd.fill(big[:, 3:3 + 300], w)
+    from mpeg4fa.animate.decoder import _defaults, prepare
+
+    amp, _ = prepare(model, _stream(np.random.default_rng(4), 20, faps=(3,)), _defaults(range_check="lenient"))
+    kd.fill(big[:, 3:3 + 300], amp)
     assert (big[:, :3] == -1).all() and (big[:, 303:] == -1).all() and np.isfinite(big).all()
     with pytest.raises(ValueError, match="contiguous rows"):
-        kd.fill(np.zeros((20, 30), np.float32), w)
+        kd.fill(np.zeros((20, 30), np.float32), amp)
 
 
 def test_backend_option_is_checked_and_a_missing_kernel_is_reported(monkeypatch):

@@ -2,13 +2,12 @@
  *
  *   out[t, 3v + c] = neutral[3v + c] + sum_{k in vptr[v] .. vptr[v+1]} vd[k, c] * w[t, vt[k]]
  *
- * which is D3's  p_v(t) = p_v + sum_j s_f * l_j(P_t) * D_j,v  with the weights w = s_f * l_j(P_t) computed in
- * numpy (mpeg4fa/animate/plan.py) and the pairs (vertex v, target j) of every FaceDefMesh interval that moves
- * v.  Layout (C-contiguous, built by mpeg4fa/animate/kernel.py):
+ * which is D3's  p_v(t) = p_v + sum_j s_f * l_j(P_t) * D_j,v  over the pairs (vertex v, target j) of every
+ * FaceDefMesh interval that moves v, the weights w = s_f * l_j(P_t) computed here per block from the channel
+ * amplitudes (mpeg4fa_fill_amp).  Layout (C-contiguous, built by mpeg4fa/animate/kernel.py):
  *
- *   wb        [n_blocks][n_targets][16] float32  weights of 16 consecutive frames per target (zero-padded);
- *                                                mpeg4fa_fill_amp computes them per block from the channel
- *                                                amplitudes instead (in the worker thread)
+ *   w         [n_targets][16] float32            weights of the block's 16 frames per target, computed per
+ *                                                block from the channel amplitudes (in the worker thread)
  *   neutral   [n_vertices * 3] float32           neutral points in the output frame (D9)
  *   vptr      [n_vertices + 1] int64             per vertex: its (target, displacement) pairs (CSR)
  *   vt        [nnz] int32                        target of pair k
@@ -21,7 +20,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#define MPEG4FA_FILL_VERSION 5
+#define MPEG4FA_FILL_VERSION 6
 #define FB 16
 
 typedef float v16 __attribute__((vector_size(64)));
@@ -82,19 +81,6 @@ static inline __attribute__((always_inline)) void block_points(float *orow, int6
             p[2] = az[i];
             p += ldo;
         }
-    }
-}
-
-/* precomputed weights: wb [n_blocks][n_targets][16] */
-CLONES
-void mpeg4fa_fill(float *out, int64_t ldo, int64_t n_frames, const float *wb, int64_t n_targets,
-                  const float *neutral, const int64_t *vptr, const int32_t *vt, const float *vd,
-                  int64_t v0, int64_t v1, int64_t b0, int64_t b1)
-{
-    for (int64_t b = b0; b < b1; b++) {
-        const int64_t t0 = b * FB;
-        const int64_t nf = n_frames - t0 < FB ? n_frames - t0 : FB;
-        block_points(out + t0 * ldo, ldo, nf, wb + b * n_targets * FB, neutral, vptr, vt, vd, v0, v1);
     }
 }
 

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 #: must equal MPEG4FA_FILL_VERSION in _fill.c (a stale build is not used)
-KERNEL_VERSION = 5
+KERNEL_VERSION = 6
 LANES = 16
 
 _lib: Any = None
@@ -73,8 +73,6 @@ def load() -> Any:
             _lib_error = f"{path}: {e}"
             continue
         p, i = ctypes.c_void_p, ctypes.c_int64
-        lib.mpeg4fa_fill.argtypes = [p, i, i, p, i, p, p, p, p, i, i, i, i]
-        lib.mpeg4fa_fill.restype = None
         lib.mpeg4fa_fill_amp.argtypes = [p, i, i, p, i, i, p, p, p, p, p, p, p, p, p, p, p, i, i, i, i]
         lib.mpeg4fa_fill_amp.restype = None
         _lib, _lib_error = lib, None
@@ -91,6 +89,20 @@ def unavailable_reason() -> str | None:
     return _lib_error
 
 
+def resolve(backend: str) -> str:
+    """The batch backend that runs for ``backend``: "kernel" or "numpy" ("auto" = the kernel when it was built);
+    "kernel" without a built kernel is an UnsupportedError."""
+    if backend == "numpy":
+        return "numpy"
+    if available():
+        return "kernel"
+    if backend == "kernel":
+        from ..errors import UnsupportedError
+
+        raise UnsupportedError(f"backend='kernel': {unavailable_reason()}; use backend='numpy'")
+    return "numpy"
+
+
 def threads() -> int:
     """Worker threads: ``MPEG4FA_THREADS`` or the CPUs this process may use."""
     env = os.environ.get("MPEG4FA_THREADS")
@@ -103,7 +115,7 @@ def threads() -> int:
 
 
 class KernelData:
-    """One mesh instance's static layout for ``mpeg4fa_fill`` (see _fill.c): per vertex the (target, D) pairs of
+    """One mesh instance's static layout for ``mpeg4fa_fill_amp`` (see _fill.c): per vertex the (target, D) pairs of
     every FaceDefMesh interval that moves it, with D rotated by the instance's static linear part ``lin`` (3, 3)
     and the neutral points (N, 3) already in the instance's output frame (D9)."""
 
@@ -141,15 +153,6 @@ class KernelData:
         self.vptr = np.zeros(n + 1, np.int64)
         np.cumsum(counts, out=self.vptr[1:])
 
-    def weight_blocks(self, w32: np.ndarray) -> tuple[np.ndarray, int]:
-        """w32 (T, n_t) float32 scaled weights → (wb [n_blocks, max(n_t, 1), 16] float32, n_blocks)."""
-        t = w32.shape[0]
-        nb = (t + LANES - 1) // LANES
-        wb = np.zeros((nb * LANES, max(self.n_targets, 1)), np.float32)
-        if self.n_targets:
-            wb[:t, : self.n_targets] = w32
-        return np.ascontiguousarray(wb.reshape(nb, LANES, -1).transpose(0, 2, 1)), nb
-
     def _check_out(self, flat: np.ndarray) -> None:
         t = flat.shape[0]
         if flat.dtype != np.float32 or flat.ndim != 2 or flat.shape[1] != 3 * self.n_vertices \
@@ -168,28 +171,10 @@ class KernelData:
             _pool = ThreadPoolExecutor(max_workers=n_th, thread_name_prefix="mpeg4fa-fill")
         list(_pool.map(lambda k: call(k, int(bounds[k]), int(bounds[k + 1])), range(n_th)))
 
-    def fill(self, flat: np.ndarray, w32: np.ndarray, n_threads: int | None = None) -> None:
-        """flat (T, 3N) float32 (rows may be strided, columns contiguous) ← neutral + Σ w·D for every frame;
-        w32 (T, n_t) the scaled weights s_f·ℓ_j(P_t) in the plan's target order."""
-        lib = load()
-        if lib is None:
-            raise RuntimeError(unavailable_reason())
-        self._check_out(flat)
-        t = flat.shape[0]
-        if t == 0:
-            return
-        wb, nb = self.weight_blocks(np.asarray(w32, np.float32))
-        ldo = flat.strides[0] // 4 if t > 1 else 3 * self.n_vertices
-        ptr = ctypes.c_void_p
-        args = (ptr(wb.ctypes.data), max(self.n_targets, 1), ptr(self.neutral.ctypes.data),
-                ptr(self.vptr.ctypes.data), ptr(self.vt.ctypes.data), ptr(self.vd.ctypes.data))
-        out_p = ptr(flat.ctypes.data)
-        self._run(nb, n_threads, lambda k, b0, b1: lib.mpeg4fa_fill(out_p, ldo, t, *args, 0, self.n_vertices,
-                                                                     b0, b1))
-
-    def fill_amp(self, flat: np.ndarray, amp: np.ndarray, n_threads: int | None = None) -> None:
-        """Like :meth:`fill`, with the weights computed per 16-frame block in the worker threads from the channel
-        amplitudes amp (T, N_CHANNELS + 1) (D3, D5; float32 arithmetic)."""
+    def fill(self, flat: np.ndarray, amp: np.ndarray, n_threads: int | None = None) -> None:
+        """flat (T, 3N) float32 (rows may be strided, columns contiguous) ← neutral + Σ_j w_j·D_j for every
+        frame, the weights w_j = s_f·ℓ_j(P_t) computed per 16-frame block in the worker threads from the
+        channel amplitudes amp (T, N_CHANNELS + 1) (D3, D5; float32 arithmetic)."""
         lib = load()
         if lib is None:
             raise RuntimeError(unavailable_reason())

@@ -252,11 +252,7 @@ class _Plan:
         kernel, :mod:`mpeg4fa.animate.kernel`), "numpy" (float32 GEMMs) or "auto" (the kernel when built)."""
         from . import kernel as _kernel
 
-        if backend == "kernel" and not _kernel.available():
-            from ..errors import UnsupportedError
-
-            raise UnsupportedError(f"backend='kernel': {_kernel.unavailable_reason()}; use backend='numpy'")
-        use_kernel = backend == "kernel" or (backend == "auto" and _kernel.available())
+        use_kernel = _kernel.resolve(backend) == "kernel"
         model = self.model
         t = amp.shape[0]
         fields = self.transform_fields(amp, frame_numbers, diags)
@@ -291,7 +287,7 @@ class _Plan:
             if use_kernel:
                 kd = self.kernel_data(mi)
                 if cp.n_t:
-                    kd.fill_amp(pts.reshape(t, 3 * n), amp)
+                    kd.fill(pts.reshape(t, 3 * n), amp)
                 else:
                     pts[...] = d["neutral"]
             else:

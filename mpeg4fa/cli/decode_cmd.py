@@ -143,7 +143,7 @@ def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, trans
                 click.echo(text, err=True)
     from ..animate import kernel as _kernel
 
-    summary["backend"] = ("kernel" if backend in ("auto", "kernel") and _kernel.available() else "numpy")
+    summary["backend"] = _kernel.resolve(backend)
     if as_json:
         echo_json({**summary, "frames": None if fap_stream is None and stream is not None else
                    (fap_stream.n_frames if fap_stream is not None else 1),
