@@ -79,3 +79,24 @@ def test_decode_outputs_come_from_the_pool_and_stay_correct():
     again = decode(model, st, range_check="lenient").meshes[0].points
     assert again.ctypes.data == ptr                                # the recycled pages
     np.testing.assert_array_equal(again, ref)                     # every element rewritten
+
+
+def test_joined_chunks_do_not_keep_the_chunk_points_alive():
+    # concat_animations copies the points; its lazily joined weights must not hold the chunks (and their points)
+    import weakref
+
+    from mpeg4fa.animate import decode_iter
+    from mpeg4fa.animate.decoder import concat_animations
+
+    model = FaceModel.from_scene(synthetic_face(300, faps=(3,), region=0.5))
+    st = FapStream.empty(40)
+    st.set_fap(3, np.linspace(0, 500, 40))
+    chunks = list(decode_iter(model, st, chunk=16, range_check="lenient"))
+    refs = [weakref.ref(c.meshes[0].points) for c in chunks]
+    joined = concat_animations(chunks)
+    del chunks
+    gc.collect()
+    assert all(r() is None for r in refs)
+    w = joined.coords[0].weights                                  # still computable afterwards
+    assert w.shape[0] == 40 and joined.meshes[0].points.shape[0] == 40
+    np.testing.assert_array_equal(w, decode(model, st, range_check="lenient").coords[0].weights)  # one chunk

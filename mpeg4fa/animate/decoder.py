@@ -306,8 +306,11 @@ def concat_animations(chunks: list[Animation]) -> Animation:
     meshes = [AnimatedMesh(name=m.name, faces=m.faces, points=np.concatenate([c.meshes[i].points for c in chunks]),
                            coord=m.coord, transform=m.transform, color=m.color, vertex_colors=m.vertex_colors,
                            texcoords=m.texcoords) for i, m in enumerate(a0.meshes)]
+    # the joined weights are computed when first read, from the chunks' coordinates only (not the chunks:
+    # their points are copied above and must not be kept alive)
     coords = [DeformedCoord(neutral=dc.neutral, targets=dc.targets,
-                            weights_fn=lambda i=i: np.concatenate([c.coords[i].weights for c in chunks]))
+                            weights_fn=lambda parts=[c.coords[i] for c in chunks]:
+                            np.concatenate([p.weights for p in parts]))
               for i, dc in enumerate(a0.coords)]
     tracks = [TransformTrack(name=tr.name, parent=tr.parent, center=tr.center, scale_orientation=tr.scale_orientation,
                              translation=np.concatenate([c.transforms[i].translation for c in chunks]),
