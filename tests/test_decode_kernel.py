@@ -215,3 +215,46 @@ def test_a_forked_child_decodes_after_the_parent_used_the_thread_pool():
             p.kill()
     assert p.exitcode == 0
     np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("offset", [0, 1, 4, 8, 13])
+def test_streaming_and_plain_stores_give_the_sum_at_any_row_alignment(offset):
+    # 1040 vertices (a multiple of 16, more than two 512-vertex tiles) written into rows a multiple of 16 floats
+    # apart at every alignment: groups of 16 vertices are transposed and streamed from the first 64-byte
+    # boundary on (the head and the partial last block element by element); plain stores must agree bit for bit
+    n, t = 1040, 37
+    model = FaceModel.from_scene(synthetic_face(n, faps=(3, 19, 31, 48), region=0.4, seed=offset))
+    decode(model, FapStream.empty(1), backend="kernel")
+    pl = model._cache[("plan", "extrapolate", "fapu", "fapu")]
+    kd, cp = pl.kernel_data(0), pl.coords[0]
+    from mpeg4fa.animate.decoder import _defaults, prepare
+
+    amp, _ = prepare(model, _stream(np.random.default_rng(offset), t, faps=(3, 19, 31, 48)),
+                     _defaults(range_check="lenient"))
+    w = cp.lengths(amp) * cp.scale
+    want = np.tile(cp.neutral.reshape(-1), (t, 1)).astype(np.float64)
+    for j, (idx, d) in enumerate(zip(cp.target_indices, cp.target_disp)):
+        for c in range(3):
+            want[:, 3 * idx + c] += w[:, j:j + 1] * d[None, :, c]
+    row = 3 * n + 32                                    # a multiple of 16 floats
+    results = []
+    for stream in (True, False):
+        for n_threads in (1, 2):
+            big = np.full((t, row), -7.0, np.float32)
+            kd.fill(big[:, offset:offset + 3 * n], amp, n_threads, stream=stream)
+            assert (big[:, :offset] == -7).all() and (big[:, offset + 3 * n:] == -7).all()
+            np.testing.assert_allclose(big[:, offset:offset + 3 * n], want, atol=1e-5)
+            results.append(big)
+    for r in results[1:]:
+        np.testing.assert_array_equal(r, results[0])
+
+
+def test_stream_level_names_what_the_cpu_has():
+    # 2 = AVX-512 streaming stores, 1 = AVX2, 0 = plain stores; the reported level is one the CPU has
+    level = kernel.stream_level()
+    assert level in (0, 1, 2)
+    flags = open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else ""
+    if level == 2:
+        assert "avx512f" in flags
+    if level == 1:
+        assert "avx2" in flags

@@ -510,9 +510,22 @@ def test_all_brows_lowered_turn_no_triangle_over(model):
     assert _area_ratio(V0, V1, F).min() > 0.0
 
 
+@pytest.mark.parametrize("value", [256.0, -256.0, 512.0, -512.0])
+def test_both_brows_squeezed_together_fold_no_skin(model, value):
+    """37 and 38 together (both brows drawn towards the nose, or apart): the skin between the inner brow ends
+    (only 2 x 15 mm from the mid-line) compresses, but no triangle turns over, and at +-256 none is squeezed
+    below 15 % of its area (formerly each weight was widened alone past the mid-line and the two folded the skin
+    into a zigzag: area ratio -0.33 at +256, -1.67 at +512)."""
+    si, F = _skin(model)
+    V0 = _deform(model, {})[si]
+    ratio = _area_ratio(V0, _deform(model, {37: value, 38: value})[si], F)
+    assert ratio.min() > (0.15 if abs(value) <= 256 else 0.0), float(ratio.min())
+
+
 @pytest.mark.parametrize("fap_id", [37, 38])
 def test_brow_squeeze_fades_out_below_the_hairline(model, fp_where, fap_id):
-    """A brow squeezed at +256 ES moves its inner end by about P x ES, and the skin of the upper forehead (the
+    """A brow squeezed at +256 ES moves its inner end along the recipe's trajectory (facedefs/faps.toml: full rate
+    to 96 ES, then a quarter, i.e. 96 + (256 - 96) / 4 = 136 ES), and the skin of the upper forehead (the
     upper half between the brow's inner end and the hairline point 11.1, within 0.25 ES0 of the mid-line) by
     less than a tenth of that: the fold between the brows fades out upward instead of running as a crease up to
     the hairline (formerly two thirds of the brow's motion halfway up)."""
@@ -521,7 +534,7 @@ def test_brow_squeeze_fades_out_below_the_hairline(model, fp_where, fap_id):
     neutral, squeezed = _deform(model, {}), _deform(model, {fap_id: 256.0})
     lead = spec.fap(fap_id).fdp_point
     brow = np.linalg.norm(_fp(squeezed, fp_where, lead) - _fp(neutral, fp_where, lead))
-    assert brow > 0.8 * 256.0 * es
+    assert 0.8 * 136.0 * es < brow < 1.2 * 136.0 * es
     V0, V1 = neutral[si], squeezed[si]
     top = _fp(neutral, fp_where, "11.1")
     y0 = 0.5 * (_fp(neutral, fp_where, lead)[1] + top[1])

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 #: must equal MPEG4FA_FILL_VERSION in _fill.c (a stale build is not used)
-KERNEL_VERSION = 6
+KERNEL_VERSION = 7
 LANES = 16
 
 _lib: Any = None
@@ -73,8 +73,10 @@ def load() -> Any:
             _lib_error = f"{path}: {e}"
             continue
         p, i = ctypes.c_void_p, ctypes.c_int64
-        lib.mpeg4fa_fill_amp.argtypes = [p, i, i, p, i, i, p, p, p, p, p, p, p, p, p, p, p, i, i, i, i]
+        lib.mpeg4fa_fill_amp.argtypes = [p, i, i, p, i, i, p, p, p, p, p, p, p, p, p, p, p, i, i, i, i, i]
         lib.mpeg4fa_fill_amp.restype = None
+        lib.mpeg4fa_fill_scratch_per_target.restype = ctypes.c_int64
+        lib.mpeg4fa_fill_stream_level.restype = ctypes.c_int64
         _lib, _lib_error = lib, None
         return lib
     return None
@@ -101,6 +103,14 @@ def resolve(backend: str) -> str:
 
         raise UnsupportedError(f"backend='kernel': {unavailable_reason()}; use backend='numpy'")
     return "numpy"
+
+
+def stream_level() -> int:
+    """Streaming (non-temporal) stores the kernel uses on this CPU: 2 (512-bit), 1 (256-bit) or 0 (plain
+    stores; also without the kernel).  They apply where the output rows are a multiple of 64 bytes apart,
+    i.e. meshes whose vertex count is a multiple of 16."""
+    lib = load()
+    return int(lib.mpeg4fa_fill_stream_level()) if lib is not None else 0
 
 
 def threads() -> int:
@@ -171,10 +181,12 @@ class KernelData:
             _pool = ThreadPoolExecutor(max_workers=n_th, thread_name_prefix="mpeg4fa-fill")
         list(_pool.map(lambda k: call(k, int(bounds[k]), int(bounds[k + 1])), range(n_th)))
 
-    def fill(self, flat: np.ndarray, amp: np.ndarray, n_threads: int | None = None) -> None:
+    def fill(self, flat: np.ndarray, amp: np.ndarray, n_threads: int | None = None, *,
+             stream: bool = True) -> None:
         """flat (T, 3N) float32 (rows may be strided, columns contiguous) ← neutral + Σ_j w_j·D_j for every
         frame, the weights w_j = s_f·ℓ_j(P_t) computed per 16-frame block in the worker threads from the
-        channel amplitudes amp (T, N_CHANNELS + 1) (D3, D5; float32 arithmetic)."""
+        channel amplitudes amp (T, N_CHANNELS + 1) (D3, D5; float32 arithmetic).  ``stream=False`` forbids
+        the streaming stores (the result is the same; tests compare both)."""
         lib = load()
         if lib is None:
             raise RuntimeError(unavailable_reason())
@@ -188,7 +200,7 @@ class KernelData:
         amp_t = np.zeros((self.channels.shape[0], nb * LANES), np.float32)
         amp_t[:, :t] = amp[:, self.channels].T
         n_th = max(1, min(n_threads or threads(), nb))
-        scratch = np.empty((n_th, self.n_targets * LANES), np.float32)
+        scratch = np.empty((n_th, self.n_targets * int(lib.mpeg4fa_fill_scratch_per_target())), np.float32)
         ldo = flat.strides[0] // 4 if t > 1 else 3 * self.n_vertices
         ptr = ctypes.c_void_p
         wp = self.wp
@@ -199,4 +211,5 @@ class KernelData:
                 ptr(self.vd.ctypes.data))
         out_p = ptr(flat.ctypes.data)
         self._run(nb, n_th, lambda k, b0, b1: lib.mpeg4fa_fill_amp(out_p, ldo, t, *pre, ptr(scratch[k].ctypes.data),
-                                                                    *post, 0, self.n_vertices, b0, b1))
+                                                                    *post, 0, self.n_vertices, b0, b1,
+                                                                    int(stream)))

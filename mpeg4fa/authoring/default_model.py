@@ -283,7 +283,8 @@ def build_rig() -> Rig:
         band = ear & (np.abs(V[:, 1] + 6) < 8)
         i = np.nonzero(band)[0]
         pts[b] = (skin, int(i[np.argmin(V[i, 2])]))
-        i = np.nonzero(ear & (V[:, 2] > -22) & (V[:, 2] < 2))[0]
+        # the lobe's lowest point: on the pinna itself (x beyond 72 mm), not where the jaw's ramus passes x = 68
+        i = np.nonzero(ear & (V[:, 0] * s > 72) & (V[:, 2] > -22) & (V[:, 2] < 2))[0]
         pts[c] = (skin, int(i[np.argmin(V[i, 1])]))
         nr(d_, (s * 70, -31, -3), main)
         nr(e, (s * 70, 19, -5), main)

@@ -384,7 +384,7 @@ class EffectBuilder:
             lat_in = (x - lo_x) if side > 0 else (hi_x - x)
             w = w * W.smoothstep(lat_in / max(hi_x - lo_x - reach, 1e-6) * 2.0)
         if "hat" in r:      # (brows: the envelope widens the band with its hat; fold-free that way)
-            w *= g.hat(list(r["hat"]), r["lead"])
+            w *= g.hat(list(r["hat"]), r["lead"], min_sigma=self.L(r, "hat_sigma", 0.0))
         fade = None
         if "fade_above" in r:   # fades upward (in y alone, from the line's highest point) after the widening:
             fa = self.L(r, "fade_above", 0.0)            # a shear across a sideways motion, no fold

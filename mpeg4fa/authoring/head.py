@@ -80,11 +80,12 @@ def skin_field(p: np.ndarray, *, carved: bool = True) -> np.ndarray:
     d = S(d, E(p, (0, -96, 38), (42, 30, 48)), 20)            # mandible
     d = S(d, E(p, (0, -111, 80), (21, 16, 15)), 12)           # chin
     for s in (1, -1):
-        d = S(d, C(p, (s * 18, -112, 66), (s * 48, -84, 6), 8), 22)    # jaw line
-        d = S(d, C(p, (s * 48, -84, 6), (s * 56, -30, -2), 9), 22)      # ramus up to the ear
+        d = S(d, C(p, (s * 18, -112, 66), (s * 45, -85, 6), 8), 22)    # jaw line
+        d = S(d, C(p, (s * 45, -85, 6), (s * 55, -30, -2), 9), 22)      # ramus up to the ear
         d = S(d, E(p, (s * 38, -44, 64), (24, 28, 19)), 22)   # cheeks
         d = S(d, E(p, (s * 49, -10, 55), (14, 10, 14)), 9)    # cheekbones
         d = S(d, E(p, (s * 45, -30, 50), (16, 24, 17)), 14)   # buccal fill (no gaunt hollow)
+        d = S(d, E(p, (s * 47, -64, 34), (11, 18, 20)), 16)   # masseter: cheek into jaw, no notch (no jowl)
         d = S(d, C(p, (s * 6, 15, 86), (s * 44, 19, 70), 6.5), 7)   # brow ridge
         d = S(d, E(p, (s * 70, 4, -10), (7, 18, 20)), 8)      # temple/ear root
     # nose
@@ -109,9 +110,9 @@ def skin_field(p: np.ndarray, *, carved: bool = True) -> np.ndarray:
         d = S(d, E(p, (s * 71.0, -9, -6), (4.0, 15, 8.0)), 4.0)
     # neck
     q = p - np.array([0.0, 0.0, -10.0])
-    neck = (np.hypot(q[:, 0] / 54.0, q[:, 2] / 48.0) - 1.0) * 48.0
+    neck = (np.hypot(q[:, 0] / 51.0, q[:, 2] / 47.0) - 1.0) * 47.0
     neck = np.maximum(neck, p[:, 1] + 30.0)
-    d = S(d, neck, 22)
+    d = S(d, neck, 14)
     # lid masses around the sockets
     for s in (1, -1):
         d = S(d, sdf.sphere(p, eye_centre(s), R_LIDMASS), 4.0)
