@@ -542,3 +542,24 @@ def test_brow_squeeze_fades_out_below_the_hairline(model, fp_where, fap_id):
         V0[:, 2] > top[2] - 0.3 * model.fapu["ES0"])
     assert upper.sum() > 10
     assert np.linalg.norm(V1 - V0, axis=1)[upper].max() < 0.1 * brow
+
+
+@pytest.mark.parametrize("value", [256.0, -256.0])
+def test_nose_stretch_flares_the_wing_without_a_tongue_of_skin(model, value):
+    """61/62 at +-256 ENS: the nostril point moves along the recipe's trajectory (facedefs/faps.toml: full rate to
+    64 ENS, then a quarter: 64 + 192 / 4 = 112 ENS), the skin that moves more than 1 mm stays within the recipe's
+    radius (0.3 ES0) of it, and the two sides reach alike (formerly 12.6 mm at full rate, and the fold-free
+    widening ran out along the motion in a tongue of skin to the face's edge: 54 mm on the right, 34 on the left)."""
+    si, _ = _skin(model)
+    labs = [f.label for f in spec.feature_points()]
+    V0 = _deform(model, {})[si]
+    ens = model.fapu["ENS0"] / 1024.0
+    reach = []
+    for fap in (61, 62):
+        lead = model.feature_points[labs.index(spec.fap(fap).fdp_point)]
+        mv = np.linalg.norm(_deform(model, {fap: value})[si] - V0, axis=1)
+        far = np.linalg.norm(V0 - lead, axis=1)
+        assert 0.8 * 112 * ens < mv[np.argmin(far)] < 1.2 * 112 * ens
+        reach.append(float(far[mv > 1.0].max()))
+    assert max(reach) < 0.3 * model.fapu["ES0"], reach
+    assert max(reach) < 1.5 * min(reach), reach
