@@ -563,3 +563,22 @@ def test_nose_stretch_flares_the_wing_without_a_tongue_of_skin(model, value):
         reach.append(float(far[mv > 1.0].max()))
     assert max(reach) < 0.3 * model.fapu["ES0"], reach
     assert max(reach) < 1.5 * min(reach), reach
+
+
+def test_open_aa_mouth_leaves_the_chin_smooth(model):
+    """The "aa" viseme's low-level values (facedefs/highlevel.toml: the jaw open 520 and the lower lip lowered
+    500 to follow it): no skin triangle below the lower lip (y < -100 mm) is squeezed below 30 % of its area
+    (formerly 13 %: the lower lip's weight ended on the curve of the chin, which it dragged into a notch
+    against the still neck; 4.5 % for the lower lip lowered alone)."""
+    import tomllib
+    from pathlib import Path
+
+    table = tomllib.loads((Path(__file__).resolve().parents[1] / "facedefs" / "highlevel.toml").read_text())
+    aa = next(v for v in table["viseme"].values() if v["name"] == "aa")
+    si, F = _skin(model)
+    V0 = _deform(model, {})[si]
+    below = V0[F].mean(axis=1)[:, 1] < -100.0
+    for pose in ({int(k): float(v) for k, v in aa["faps"].items()},
+                 {int(k): float(v) for k, v in aa["faps"].items() if int(k) != 3}):
+        ratio = _area_ratio(V0, _deform(model, pose)[si], F)
+        assert ratio[below].min() > 0.3, float(ratio[below].min())

@@ -39,11 +39,14 @@ def _split(t: np.ndarray, dn: float, height: np.ndarray | float, margin: float) 
 def _lip_weight(eb: EffectBuilder, r: dict[str, Any], side: str, band: np.ndarray, inlips: np.ndarray
                 ) -> np.ndarray:
     """The group weight (n,) of one lip (``side``): 1 on its band, biharmonic fall-off to 0 at
-    ``group_radius`` from the mouth centre, on the other lip, at the eye sockets and deep in the mouth."""
+    ``group_radius`` (of recipe ``r``) from the mouth centre, on the other lip, at the eye sockets and deep in
+    the mouth."""
     g = eb.g
-    key = ("lipw", side)
+    Rg = eb.L(r, "group_radius", "0.95 MW0")
+    # per side and radius: the lower lip's own FAPs reach over the chin (group_radius 1.25 MW0), the weight a
+    # pressing upper lip pushes it with keeps the pressing recipe's radius
+    key = ("lipw", side, round(Rg, 9))
     if key not in eb._group_env:
-        Rg = eb.L(r, "group_radius", "0.95 MW0")
         dm = np.linalg.norm(g.V - g.mid, axis=1)
         active = g.main & (dm < Rg)
         same = (g.side_val > 0) if side == "upper" else (g.side_val < 0)
