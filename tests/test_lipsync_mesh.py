@@ -227,3 +227,53 @@ def test_closure_hands_to_the_upper_lip_what_the_pushing_lower_lip_cannot_close(
     # the hand-over changes only the split between the lips, not what the closure asks for
     np.testing.assert_allclose((s.values[:, 3] + s.values[:, 4])[closed],
                                (s0.values[:, 3] + s0.values[:, 4])[closed], atol=1e-3)
+
+
+def test_closure_carry_keeps_an_expressions_non_lip_faps_for_what_was_dipped():
+    from mpeg4fa.speech.lipsync import LIP_OPENING_FAPS, closure_carry
+
+    original = np.zeros((7, 3))
+    dipped = np.zeros((7, 3))
+    original[1] = [50, 50, 0]
+    dipped[1] = [50, 10, 0]              # frame 1: a closure dipped joy by 40 of 63
+    lowlevel = {1: {5: -70.0, 12: 240.0, 41: 170.0, 52: -60.0}, 2: {31: 100.0}}
+    out = closure_carry(original, dipped, lowlevel)
+    assert out.shape == (3, 68)
+    assert out[1, 11] == pytest.approx(40 / 63 * 240) and out[1, 40] == pytest.approx(40 / 63 * 170)
+    assert out[1, 4] == 0 and out[1, 51] == 0 and {5, 52} <= LIP_OPENING_FAPS     # the lips are left to close
+    assert not out[0].any() and not out[2].any()                # nothing dipped: nothing carried
+    assert not out[:, 30].any()                                 # expression 2 was not dipped
+
+
+def test_a_smile_keeps_its_corners_through_closures_on_the_default_model():
+    """Joy (":-)") held over /m p b m/: inside the closures its intensity dips (the expression table opens the
+    lips more than the lips can close against it), but the dipped part is carried on by joy's low-level FAPs
+    without the lip-opening ones, so the mouth corner (FP 2.4) stays up: at least 70 % of its rise between the
+    closures (without the carry it fell to about 0 in every closure, a smile flickering off and on), and the
+    lips still close."""
+    from mpeg4fa import decode, spec
+    from mpeg4fa.speech.timings import Bookmark
+
+    model = _default_model()
+    cal = closure_calibration(model)
+    t = generated()
+    t.bookmarks = [Bookmark(0.0, "emo::-)")]
+    labs = [f.label for f in spec.feature_points()]
+    si = [m.name for m in model.meshes].index("Skin")
+    V0 = model.deform({})[si]
+    corner = int(np.argmin(np.linalg.norm(V0 - model.feature_points[labs.index("2.4")], axis=1)))
+    rises = {}
+    for carry in (True, False):
+        s = lipsync(t, fps=25, calibration=cal, carry=carry)
+        assert mesh_quality(model, s, t)["share"] == 1.0
+        rise = decode(model, s, exact=False).meshes[si].points[:, corner, 1] - V0[corner, 1]
+        hold = (s.times > 0.35) & (s.times < 1.6)                # joy at its full 50 (rise 0.3 s, hold 1.6 s)
+        closed = np.zeros(s.n_frames, bool)
+        for lab, a, b in zip(t.labels, t.start, t.end):
+            if lab in ("m", "p", "b"):
+                closed |= (s.times >= a) & (s.times < b)
+        assert (hold & closed).sum() >= 3 and (hold & ~closed).sum() >= 5
+        rises[carry] = (float(rise[hold & closed].min()), float(np.median(rise[hold & ~closed])))
+    inside, outside = rises[True]
+    assert outside > 2.0 and inside > 0.7 * outside, rises
+    assert rises[False][0] < 0.3 * rises[False][1], rises        # what the carry prevents

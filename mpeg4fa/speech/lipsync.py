@@ -104,8 +104,9 @@ def apply_expressions(stream: FapStream, marks: list[ExpressionMark], intensitie
         for m in winks:
             x = np.clip(1 - np.abs(t - m.time) / (WINK_S / 2), 0, 1)
             lid = np.maximum(lid, x * x * (3 - 2 * x))
-        stream.set_fap(19, (WINK_LID * lid).astype(np.float32))
-        stream.set_fap(21, (0.2 * WINK_LID * lid).astype(np.float32))
+        for f, v in ((19, WINK_LID * lid), (21, 0.2 * WINK_LID * lid)):   # on top of what closures carry
+            base = np.where(stream.mask[:, f - 1], stream.values[:, f - 1], 0.0)
+            stream.set_fap(f, (base + v).astype(np.float32))
 
 
 def _expression_closure(eng: Coarticulator, t: np.ndarray, marks: list[ExpressionMark], cal: dict,
@@ -151,6 +152,31 @@ def _expression_closure(eng: Coarticulator, t: np.ndarray, marks: list[Expressio
     inten = inten * (1.0 - wb * (1.0 - scale))[None, :]
     extra = np.interp(np.minimum(r0 + total_gap(inten), r_hi), irise, ilv) - base
     return inten, np.clip(extra, 0.0, max_extra)
+
+
+#: the FAPs that open the lips (jaw, vertical mid-lip motion of both contours): what a closure cannot keep of
+#: an expression; the rest of it (mouth corners, cheeks, eyelids, brows) is carried on through the closure
+LIP_OPENING_FAPS = frozenset({3, 4, 5, 8, 9, 10, 11, 51, 52, 55, 56, 57, 58})
+
+
+def closure_carry(original: np.ndarray, dipped: np.ndarray, lowlevel: dict[int, dict[int, float]]) -> np.ndarray:
+    """(T, 68) low-level FAP values that carry on the part of each expression a closure dipped.
+
+    original, dipped: (7, T) expression intensities (0..63) before and after :func:`_expression_closure`;
+    lowlevel: {expression: {fap_id: value}}, the expressions' low-level definitions at intensity 63
+    (``facedefs/highlevel.toml``, :func:`mpeg4fa.authoring.recipes.load_highlevel`).  Per frame, each
+    expression's dip (original − dipped) / 63 times its low-level values, without the lip-opening FAPs
+    (:data:`LIP_OPENING_FAPS`): a smile keeps its corners, cheeks and eyes while the lips close, instead of
+    flickering off inside every /p b m/."""
+    out = np.zeros((original.shape[1], 68))
+    dip = np.clip(np.asarray(original, float) - np.asarray(dipped, float), 0.0, None) / 63.0
+    for e, vals in lowlevel.items():
+        if not 1 <= e < dip.shape[0] or not dip[e].any():
+            continue
+        for f, v in vals.items():
+            if f not in LIP_OPENING_FAPS:
+                out[:, f - 1] += dip[e] * v
+    return out
 
 
 #: half-width (FAP units) of the C¹ ramp that starts handing a closure's lower-lip excess to the upper lip
@@ -222,7 +248,7 @@ def n_frames_for(duration: float, fps: float) -> int:
 def lipsync(timings: Timings, fps: float = 25.0, lang: str | PhonemeSet = "en", alphabet: str | None = None,
             expressions: bool = True, name: str = "mpeg4fa-lipsync", jaw_gain: float | None = None,
             press: float | None = None, visemes: bool = False,
-            calibration: dict | None = None) -> FapStream:
+            calibration: dict | None = None, carry: bool = True) -> FapStream:
     """Low-level FAP stream for ``timings`` at ``fps`` (see :mod:`mpeg4fa.speech.coarticulation`).
 
     lang: phoneme-set language code (``facedefs/phonemes_<lang>.toml``) or a :class:`PhonemeSet`.
@@ -238,7 +264,8 @@ def lipsync(timings: Timings, fps: float = 25.0, lang: str | PhonemeSet = "en", 
     closes the rest (:func:`_lip_transfer`); and its ``expression_gap`` — how far each expression table opens
     the lips — which closures then cancel too (D5 adds expression and low-level displacements): with FAP 5
     as far as it still closes, the rest by dipping the expression inside the closure
-    (:func:`_expression_closure`).
+    (:func:`_expression_closure`).  carry: what a closure dips of an expression is carried on by the
+    expression's low-level definition without its lip-opening FAPs (:func:`closure_carry`): the smile stays.
     Returns a stream with one frame per 1/fps over the timings' duration; FAPs driven by the phoneme set's
     channels are masked in every frame.
     """
@@ -272,6 +299,13 @@ def lipsync(timings: Timings, fps: float = 25.0, lang: str | PhonemeSet = "en", 
         _lip_transfer(eng, t, v, cal)
     faps = eng.faps(v)
     m = eng.fap_mask()
+    if inten is not None and carry:
+        from ..authoring.recipes import load_highlevel
+
+        add = closure_carry(expression_intensities(t, marks), inten, load_highlevel()[1])
+        used = np.abs(add).max(axis=0) > 0
+        faps = faps + add
+        m = m | used
     stream.values[:, m] = faps[:, m].astype(np.float32)
     stream.mask[:, m] = True
     if visemes:
