@@ -86,6 +86,7 @@ def skin_field(p: np.ndarray, *, carved: bool = True) -> np.ndarray:
         d = S(d, E(p, (s * 49, -10, 55), (14, 10, 14)), 9)    # cheekbones
         d = S(d, E(p, (s * 45, -30, 50), (16, 24, 17)), 14)   # buccal fill (no gaunt hollow)
         d = S(d, E(p, (s * 47, -64, 34), (11, 18, 20)), 16)   # masseter: cheek into jaw, no notch (no jowl)
+        d = S(d, E(p, (s * 53, -44, 24), (9, 20, 15)), 14)    # side of the face: no hollow between ear and cheek
         d = S(d, C(p, (s * 6, 15, 86), (s * 44, 19, 70), 6.5), 7)   # brow ridge
         d = S(d, E(p, (s * 70, 4, -10), (7, 18, 20)), 8)      # temple/ear root
     # nose
