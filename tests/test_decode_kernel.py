@@ -238,7 +238,7 @@ def test_streaming_and_plain_stores_give_the_sum_at_any_row_alignment(offset):
             want[:, 3 * idx + c] += w[:, j:j + 1] * d[None, :, c]
     row = 3 * n + 32                                    # a multiple of 16 floats
     results = []
-    for stream in (True, False):
+    for stream in (True, 1, False):          # any streaming level, 256-bit streaming only, plain stores
         for n_threads in (1, 2):
             big = np.full((t, row), -7.0, np.float32)
             kd.fill(big[:, offset:offset + 3 * n], amp, n_threads, stream=stream)
@@ -258,3 +258,43 @@ def test_stream_level_names_what_the_cpu_has():
         assert "avx512f" in flags
     if level == 1:
         assert "avx2" in flags
+
+
+def test_the_portable_build_without_clones_or_streaming_gives_the_same_numbers(tmp_path, monkeypatch):
+    # what a non-x86 machine or another compiler builds: no target_clones, no streaming stores (plain transposed
+    # stores): compiled here from the same source with both switched off, it must give the same output
+    import ctypes
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler to build the portable variant")
+    src = Path(kernel.__file__).with_name("_fill.c")
+    if not src.exists():
+        src = Path(__file__).resolve().parents[1] / "mpeg4fa" / "animate" / "_fill.c"
+    so = tmp_path / "_fill_portable.so"
+    subprocess.run([cc, "-O2", "-shared", "-fPIC", "-DMPEG4FA_NO_CLONES", "-DMPEG4FA_NO_STREAM", str(src), "-o",
+                    str(so)], check=True, capture_output=True)
+    n, t = 1040, 37
+    model = FaceModel.from_scene(synthetic_face(n, faps=(3, 19, 31), region=0.4, seed=3))
+    decode(model, FapStream.empty(1), backend="kernel")
+    pl = model._cache[("plan", "extrapolate", "fapu", "fapu")]
+    kd = pl.kernel_data(0)
+    from mpeg4fa.animate.decoder import _defaults, prepare
+
+    amp, _ = prepare(model, _stream(np.random.default_rng(3), t, faps=(3, 19, 31)), _defaults(range_check="lenient"))
+    want = np.empty((t, 3 * n), np.float32)
+    kd.fill(want, amp, 2)
+    lib = ctypes.CDLL(str(so))
+    p, i = ctypes.c_void_p, ctypes.c_int64
+    lib.mpeg4fa_fill_amp.argtypes = [p, i, i, p, i, i, p, p, p, p, p, p, p, p, p, p, p, i, i, i, i, i]
+    lib.mpeg4fa_fill_amp.restype = None
+    for name in ("mpeg4fa_fill_scratch_per_target", "mpeg4fa_fill_stream_level", "mpeg4fa_fill_version"):
+        getattr(lib, name).restype = ctypes.c_int64
+    assert lib.mpeg4fa_fill_stream_level() == 0 and lib.mpeg4fa_fill_version() == kernel.KERNEL_VERSION
+    monkeypatch.setattr(kernel, "_lib", lib)
+    got = np.full((t, 3 * n), np.nan, np.float32)
+    kd.fill(got, amp, 2)
+    np.testing.assert_allclose(got, want, atol=1e-5)

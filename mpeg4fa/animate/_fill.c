@@ -24,7 +24,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#define MPEG4FA_FILL_VERSION 7
+#define MPEG4FA_FILL_VERSION 8
 #define FB 16          /* frames per block: the SIMD lanes */
 #define SB 8           /* blocks whose weights are computed together (a super-block) */
 #define VC 512         /* vertices per tile: their pairs (~26 x 16 B each) stay in L2 across a super-block */
@@ -240,7 +240,8 @@ static inline __attribute__((always_inline)) void block_weights(float *wt, int64
 /* out rows [16 b0, min(16 b1, n_frames)) for vertices [v0, v1), weights from the channel amplitudes: ampT
  * [n_channels][ldamp] float32 (frames zero-padded to a multiple of 16), lo/hi may be -inf/+inf
  * (beyond="extrapolate").  wtmp: caller-provided scratch of n_targets * mpeg4fa_fill_scratch_per_target()
- * floats (one per thread).  flags bit 0: streaming stores allowed. */
+ * floats (one per thread).  flags bit 0: streaming stores allowed; bits 1-2: at most that streaming level
+ * (0: no cap; 1: 256-bit stores even where 512-bit ones exist, so tests reach that path too). */
 CLONES
 void mpeg4fa_fill_amp(float *out, int64_t ldo, int64_t n_frames, const float *ampT, int64_t ldamp,
                       int64_t n_targets, const int32_t *ch0, const int32_t *ch1, const float *lo,
@@ -251,6 +252,9 @@ void mpeg4fa_fill_amp(float *out, int64_t ldo, int64_t n_frames, const float *am
     /* streaming needs every row's group starts on 64-byte boundaries: rows a multiple of 16 floats apart, and
        the first whole group at va, the first vertex from v0 whose 3 va floats put it on a boundary */
     int stream = (flags & 1) && ldo % 16 == 0 && ((uintptr_t)out & 3) == 0 ? stream_level() : 0;
+    const int cap = (int)((flags >> 1) & 3);
+    if (cap && stream > cap)
+        stream = cap;
     int64_t va = v0;
     if (stream) {
         const int64_t a = (int64_t)(((uintptr_t)(out + 3 * v0) >> 2) & 15);

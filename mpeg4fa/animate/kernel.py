@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 #: must equal MPEG4FA_FILL_VERSION in _fill.c (a stale build is not used)
-KERNEL_VERSION = 7
+KERNEL_VERSION = 8
 LANES = 16
 
 _lib: Any = None
@@ -182,11 +182,12 @@ class KernelData:
         list(_pool.map(lambda k: call(k, int(bounds[k]), int(bounds[k + 1])), range(n_th)))
 
     def fill(self, flat: np.ndarray, amp: np.ndarray, n_threads: int | None = None, *,
-             stream: bool = True) -> None:
+             stream: bool | int = True) -> None:
         """flat (T, 3N) float32 (rows may be strided, columns contiguous) ← neutral + Σ_j w_j·D_j for every
         frame, the weights w_j = s_f·ℓ_j(P_t) computed per 16-frame block in the worker threads from the
         channel amplitudes amp (T, N_CHANNELS + 1) (D3, D5; float32 arithmetic).  ``stream=False`` forbids
-        the streaming stores (the result is the same; tests compare both)."""
+        the streaming stores, ``stream=1`` allows only the 256-bit ones (the result is the same; tests
+        compare them)."""
         lib = load()
         if lib is None:
             raise RuntimeError(unavailable_reason())
@@ -210,6 +211,7 @@ class KernelData:
         post = (ptr(self.neutral.ctypes.data), ptr(self.vptr.ctypes.data), ptr(self.vt.ctypes.data),
                 ptr(self.vd.ctypes.data))
         out_p = ptr(flat.ctypes.data)
+        flags = 0 if stream is False else 1 if stream is True else 1 | (int(stream) & 3) << 1
         self._run(nb, n_th, lambda k, b0, b1: lib.mpeg4fa_fill_amp(out_p, ldo, t, *pre, ptr(scratch[k].ctypes.data),
                                                                     *post, 0, self.n_vertices, b0, b1,
-                                                                    int(stream)))
+                                                                    flags))
