@@ -168,12 +168,23 @@ def _first_hit(src, direction, V, F) -> float:
     return min(float(x[1]) for x in h) if h else np.inf
 
 
-@pytest.mark.parametrize("faps", [{3: 600}, {3: 1080}, {3: 1080, 5: -600, 52: -600}, {3: 600, 5: -600, 52: -600}])
+def _sheet_open_mouth() -> dict[int, float]:
+    from mpeg4fa.render.sheet import CONTEXT
+
+    return CONTEXT[6]          # the open mouth the contact sheet shows the tongue FAPs in
+
+
+_OPEN = _sheet_open_mouth()
+
+
+@pytest.mark.parametrize("faps", [{3: 600}, {3: 1080}, {3: 1080, 5: -600, 52: -600}, {3: 600, 5: -600, 52: -600},
+                                  {45: 256}, _OPEN | {45: 256}])
 def test_open_jaw_keeps_teeth_and_tongue_behind_the_skin(model, fp_where, faps):
     """FAP 3 carries the lower teeth and tongue down behind the lip, which stays (MPEG-4: FAP 3 does not move
     the lip contour): below the decoded lower lip no rigid part may come through the chin skin.  Rays from the
     front through every lower-teeth and tongue vertex below the decoded inner lower-lip contour (the mouth
-    opening is above it) must meet the skin before that part."""
+    opening is above it) must meet the skin before that part.  Also the tongue thrust (FAP 45 at +256, the
+    sheet's extreme, closed and in the sheet's open mouth): its tip used to come out through the lower lip."""
     pts = _deform(model, faps)
     names = [m.name for m in model.meshes]
     si = names.index("Skin")

@@ -41,13 +41,23 @@ def test_sheet_stream_transmits_every_fap_with_one_extreme_per_frame():
     assert len(entries) == 66 + 14 + 6
     st, where = sheet_stream(entries)
     n_uni = sum(spec.fap(n).unidirectional for n in range(3, 69))
-    assert st.n_frames == 1 + (2 * 66 - n_uni) + 20
+    n_ctx = sum(bool(e.context) for e in entries)
+    assert n_ctx == 5                          # the tongue FAPs 43-47, each with its own open-mouth neutral
+    assert st.n_frames == 1 + (2 * 66 - n_uni) + n_ctx + 20
     assert st.mask.all()                       # nothing held over between frames (D6 "hold")
     assert not st.values[0].any() and not st.viseme[0].any() and not st.expression[0].any()
-    for e, (neg, pos) in zip(entries, where):
+    for e, (neg, pos, neutral) in zip(entries, where):
         if e.kind == "fap":
+            ctx = dict(e.context)
+            assert (neutral != 0) == bool(ctx)
             row = st.values[pos]
-            assert np.flatnonzero(row).tolist() == [e.number - 1] and row[e.number - 1] == e.values[1]
+            assert sorted(np.flatnonzero(row).tolist()) == sorted([e.number - 1] + [f - 1 for f in ctx])
+            assert row[e.number - 1] == e.values[1]
+            for frame in (neutral, neg, pos):
+                if frame:      # the context in every cell of the block, its neutral one included
+                    assert all(st.values[frame, f - 1] == v for f, v in ctx.items())
+            if ctx:
+                assert st.values[neutral, e.number - 1] == 0 and ctx[3] > 0     # the jaw opens the mouth
             if neg is not None:
                 assert st.values[neg, e.number - 1] == -e.values[1]
         elif e.kind == "viseme":

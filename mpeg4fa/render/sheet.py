@@ -9,7 +9,9 @@ for eyelids and pupils (half their range: a half-closed lid), 0.4 rad for angles
 generous (open_jaw allows 4.2 × MNS0, head_pitch ±3.16 rad); half of them would tear a face apart.  The caps
 are near the largest values of the published Xface/VREng streams (../shared/realdata: open_jaw 573,
 raise_l_i_eyebrow 255, stretch_l_cornerlip 110, head_yaw 56298).  Unidirectional FAPs show only the positive extreme.
-Visemes and expressions are shown at full amplitude (blend / intensity 63, D5).
+Visemes and expressions are shown at full amplitude (blend / intensity 63, D5).  The tongue FAPs (group 6)
+are shown with the mouth open (:data:`CONTEXT`: jaw 400, lips parted) in all three cells, neutral included,
+since a closed mouth hides the tongue.
 """
 
 from __future__ import annotations
@@ -27,6 +29,10 @@ from .camera import frame_camera
 #: cap of the shown extreme per FAP unit, in FAP units (FAPU counts, or AU = 1e-5 rad).
 CAPS: dict[str, float] = {"IRISD": 1080.0, "MNS": 512.0, "MW": 256.0, "ENS": 256.0, "ES": 256.0, "AU": 40000.0}
 FRACTION = 0.5
+#: FAP group -> low-level values added to the three cells of its FAPs (and to their own neutral cell): the
+#: tongue (6) is shown in an open mouth (jaw 400 MNS, lower lip following it, upper lip raised a little)
+CONTEXT: dict[int, dict[int, float]] = {6: {3: 400.0, 4: -120.0, 51: -120.0, 5: -330.0, 52: -330.0,
+                                            10: -280.0, 11: -280.0, 57: -280.0, 58: -280.0}}
 
 #: crop key -> feature-point groups framing the cells (None = every feature point: the whole head).  Keys
 #: are FAP groups (faps.csv: 2 jaw/lips, 3 eyes, 4 brows, 5 cheeks, 6 tongue, 7 head, 8 outer lips, 9 nose,
@@ -40,13 +46,15 @@ REGIONS: dict[int, tuple[int, ...] | None] = {0: _FACE, 1: (2, 8, 9), 2: (2, 8, 
 @dataclass(frozen=True)
 class SheetEntry:
     """One block of the sheet: ``kind`` "fap", "viseme" or "expression"; ``number``; ``label``; the values
-    shown (``values``: negative-or-None, positive) in FAP units; ``group`` for the crop."""
+    shown (``values``: negative-or-None, positive) in FAP units; ``group`` for the crop; ``context``: other
+    FAP values shown in all three cells ((fap_id, value) pairs, :data:`CONTEXT`)."""
 
     kind: str
     number: int
     label: str
     values: tuple[float | None, float]
     group: int
+    context: tuple[tuple[int, float], ...] = ()
 
 
 def sheet_extremes(fap_id: int, fraction: float = FRACTION) -> tuple[float | None, float]:
@@ -64,7 +72,8 @@ def sheet_entries(high_level: bool = False, fraction: float = FRACTION,
     out = []
     for n in faps or range(3, 69):
         f = spec.fap(n)
-        out.append(SheetEntry("fap", n, f"{n} {f.name}", sheet_extremes(n, fraction), f.group))
+        ctx = tuple(sorted((k, v) for k, v in CONTEXT.get(f.group, {}).items() if k != n))
+        out.append(SheetEntry("fap", n, f"{n} {f.name}", sheet_extremes(n, fraction), f.group, ctx))
     if high_level:
         for v in range(1, spec.N_VISEMES):
             vis = spec.viseme(v)
@@ -76,18 +85,22 @@ def sheet_entries(high_level: bool = False, fraction: float = FRACTION,
 
 
 def sheet_stream(entries: list[SheetEntry], fps: float = 25.0):
-    """A FapStream: frame 0 neutral, then per entry its negative (if any) and positive extreme.  Every FAP
-    is transmitted in every frame (zeros elsewhere) so the "hold" policy (D6) carries nothing over.  Returns
-    (stream, per-entry (negative frame or None, positive frame))."""
+    """A FapStream: frame 0 neutral, then per entry its negative (if any) and positive extreme (entries with a
+    ``context``: first their own neutral frame, the context alone; the context is in all their frames).  Every
+    FAP is transmitted in every frame (zeros elsewhere) so the "hold" policy (D6) carries nothing over.
+    Returns (stream, per-entry (negative frame or None, positive frame, neutral frame))."""
     from ..fap.stream import FapStream
 
-    n = 1 + sum(1 + (e.values[0] is not None) for e in entries)
+    n = 1 + sum(1 + (e.values[0] is not None) + bool(e.context) for e in entries)
     st = FapStream.empty(n, fps=fps, name="mpeg4fa contact sheet")
     st.mask[:, :] = True
     where = []
     k = 1
     for e in entries:
-        neg_frame = None
+        neg_frame, neutral_frame = None, 0
+        if e.context:
+            neutral_frame = k
+            k += 1
         for val in e.values:
             if val is None:
                 continue
@@ -100,7 +113,9 @@ def sheet_stream(entries: list[SheetEntry], fps: float = 25.0):
             if val < 0:
                 neg_frame = k
             k += 1
-        where.append((neg_frame, k - 1))
+        for f, v in e.context:
+            st.values[neutral_frame if neutral_frame else k - 1:k, f - 1] = v
+        where.append((neg_frame, k - 1, neutral_frame))
     return st, where
 
 
@@ -151,7 +166,8 @@ def compose_sheet(animation: Animation, entries: list[SheetEntry], where: list[t
         whole = r.camera
         cams: dict[int, Any] = {}
         neutral: dict[int, np.ndarray] = {}
-        for i, (e, (neg, pos)) in enumerate(zip(entries, where)):
+        for i, (e, (neg, pos, *rest)) in enumerate(zip(entries, where)):
+            neutral_frame = rest[0] if rest else 0
             key = e.group if crop else -1
             if key not in cams:
                 pts = _region_points(fp, e.group) if crop else None
@@ -162,9 +178,13 @@ def compose_sheet(animation: Animation, entries: list[SheetEntry], where: list[t
                 else:
                     cams[key] = whole
             r.set_camera(cams[key])
-            if key not in neutral:
-                neutral[key] = r.frame_index(0)
-            cells = [r.frame_index(neg) if neg is not None else blank, neutral[key], r.frame_index(pos)]
+            if neutral_frame:
+                neutral_cell = r.frame_index(neutral_frame)
+            else:
+                if key not in neutral:
+                    neutral[key] = r.frame_index(0)
+                neutral_cell = neutral[key]
+            cells = [r.frame_index(neg) if neg is not None else blank, neutral_cell, r.frame_index(pos)]
             y0 = title_h + (i // columns) * block_h
             x0 = (i % columns) * block_w
             canvas[y0 + label_h:y0 + block_h, x0:x0 + block_w] = np.hstack(cells)
@@ -182,6 +202,8 @@ def compose_sheet(animation: Animation, entries: list[SheetEntry], where: list[t
             text = f"{e.label}  {rng} {unit}"
         else:
             text = f"{e.label}  {pos:g}"
+        if e.context:
+            text += "  (mouth open)" if e.group == 6 else "  (with context)"
         if notes and notes[i]:
             text += f"  ({notes[i]})"
         draw.text((x0 + 4, y0 + 2), text, font=font, fill=(160, 0, 0) if notes and notes[i] else (0, 0, 0))
