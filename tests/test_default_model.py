@@ -593,3 +593,29 @@ def test_open_aa_mouth_leaves_the_chin_smooth(model):
                  {int(k): float(v) for k, v in aa["faps"].items() if int(k) != 3}):
         ratio = _area_ratio(V0, _deform(model, pose)[si], F)
         assert ratio[below].min() > 0.3, float(ratio[below].min())
+
+
+@pytest.mark.parametrize("faps", [{16: -512.0}, {17: -512.0}, {16: -1080.0}, {17: -1080.0}])
+def test_lips_pulled_back_stay_in_front_of_the_teeth(model, faps):
+    """push_b_lip / push_t_lip pulled back (negative) move the closed lips in depth: they press against the
+    teeth (full rate to -224 / -160 MNS, then a twentieth: facedefs/faps.toml) instead of passing through them.
+    Rays from the front through the teeth (away from the lip line, where the closed lips cover them) meet the
+    skin first (formerly 13 and 30 teeth vertices showed through at -512, 23 and 52 at -900)."""
+    names = [m.name for m in model.meshes]
+    si = names.index("Skin")
+    labs = [f.label for f in spec.feature_points()]
+    y_line = 0.5 * (model.feature_points[labs.index("2.2")][1] + model.feature_points[labs.index("2.3")][1])
+    P0, P = _deform(model, {}), _deform(model, faps)
+    S, Fs = P[si], np.asarray(model.meshes[si].faces, np.int64)
+    checked = 0
+    for part in ("UpperTeeth", "LowerTeeth"):
+        pi = names.index(part)
+        T, Ft = P[pi], np.asarray(model.meshes[pi].faces, np.int64)
+        covered = (np.abs(P0[pi][:, 1] - y_line) > 1.5) & (T[:, 2] > 80)
+        for v in T[covered][::3]:
+            src = (v[0], v[1], 200.0)
+            t_tooth = _first_hit(src, (0.0, 0.0, -1.0), T, Ft)
+            if np.isfinite(t_tooth):
+                assert _first_hit(src, (0.0, 0.0, -1.0), S, Fs) < t_tooth, (part, faps, v.round(2).tolist())
+                checked += 1
+    assert checked > 50
