@@ -619,3 +619,29 @@ def test_lips_pulled_back_stay_in_front_of_the_teeth(model, faps):
                 assert _first_hit(src, (0.0, 0.0, -1.0), S, Fs) < t_tooth, (part, faps, v.round(2).tolist())
                 checked += 1
     assert checked > 50
+
+
+@pytest.mark.parametrize("fap_id", [27, 28])
+def test_thrust_eyeball_keeps_the_lids_draped_over_it(model, fp_where, fap_id):
+    """thrust_l/r_eyeball at +256 ES: the pupil comes forward along the recipe's trajectory (full rate to 64 ES,
+    then a quarter: 64 + 192 / 4 = 112 ES), and the lids come with it: every sclera vertex that the lids hide in
+    the neutral face (a ray from the front meets the skin first) is still hidden (formerly the eyeball moved
+    15.75 mm out of its socket through the lids, a FaceDefTransform translation that cannot saturate)."""
+    names = [m.name for m in model.meshes]
+    si = names.index("Skin")
+    sc = names.index(("Left" if fap_id == 27 else "Right") + "Sclera")
+    es = model.fapu["ES0"] / 1024.0
+    P0, P1 = _deform(model, {}), _deform(model, {fap_id: 256.0})
+    lead = spec.fap(fap_id).fdp_point
+    moved = _fp(P1, fp_where, lead)[2] - _fp(P0, fp_where, lead)[2]
+    assert 0.9 * 112 * es < moved < 1.1 * 112 * es
+    Fs, Fe = np.asarray(model.meshes[si].faces, np.int64), np.asarray(model.meshes[sc].faces, np.int64)
+    hidden = 0
+    for k in range(0, len(P0[sc]), 4):
+        v0, v1 = P0[sc][k], P1[sc][k]
+        src0, src1 = (v0[0], v0[1], 200.0), (v1[0], v1[1], 200.0)
+        back = (0.0, 0.0, -1.0)
+        if _first_hit(src0, back, P0[si], Fs) < _first_hit(src0, back, P0[sc], Fe) - 0.05:
+            hidden += 1
+            assert _first_hit(src1, back, P1[si], Fs) < _first_hit(src1, back, P1[sc], Fe), (fap_id, v1.round(2))
+    assert hidden > 20

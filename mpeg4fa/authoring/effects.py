@@ -668,14 +668,35 @@ class EffectBuilder:
         return Effect(fap, transforms=[(group, 1, np.array([*axis, 1.0]))], borders=self._borders(r, fap))
 
     def _k_eyeball_thrust(self, r: dict[str, Any]) -> Effect:
+        """The eyeball (sclera, iris, pupil) moves in depth as a mesh table, so its trajectory may saturate
+        (``segments``; a FaceDefTransform translation is linear in the FAP, D4), and the lids and the skin
+        round the eye opening follow it (``lid_follow``, default 1: the lids stay draped over the eyeball),
+        fading out over ``follow_falloff`` (default 1.2 IRISD0) beyond ``follow_core`` (default 0.6 IRISD0)
+        from the pupil."""
         fap = r["fap"]
         side = self._eye_side(r)
-        group = "eye_l" if side > 0 else "eye_r"
+        groups = ("eye_l", "pupil_l") if side > 0 else ("eye_r", "pupil_r")
         axis = np.array([0.0, 0.0, 1.0])
-        if not any(p.group == group for p in self.rig.parts):
+        parts = [p for p in self.rig.parts if p.group in groups]
+        if not parts:
             return self._eye_mesh_fallback(r, side, "translate", axis)
-        return Effect(fap, transforms=[(group, 3, axis * float(r.get("amplitude", 1.0)))],
-                      borders=self._borders(r, fap))
+        path = _path(r, fap, self.unit[fap])
+        moves = []
+        for part in parts:
+            n = len(part.vertices)
+            moves.append(MeshMotion(part.name, np.arange(n),
+                                    lambda a, n=n: np.broadcast_to(path(a), (n, 3)).copy()))
+        g = self.g
+        pupil = self.rig.fp(r["lead"])
+        d = np.linalg.norm(g.V - pupil, axis=1)
+        core, fall = self.L(r, "follow_core", "0.6 IRISD0"), self.L(r, "follow_falloff", "1.2 IRISD0")
+        w = float(r.get("lid_follow", 1.0)) * W.smoothstep(1.0 - np.maximum(d - core, 0.0) / max(fall, 1e-9))
+        w = w * (np.sign(g.V[:, 0]) == side)          # this eye's side of the face only
+        idx = np.nonzero(w > 1e-3)[0]
+        if len(idx):
+            ww = w[idx]
+            moves.append(MeshMotion(self.rig.skin.name, idx, lambda a, ww=ww: ww[:, None] * path(a)[None, :]))
+        return Effect(fap, moves, borders=self._borders(r, fap))
 
     def _k_pupil(self, r: dict[str, Any]) -> Effect:
         fap = r["fap"]
