@@ -316,9 +316,11 @@ def exact_targets(coord: Any, dtype: Any = np.float64) -> tuple[list[str], list[
     dls: list[np.ndarray] = []
     if not coord.targets:
         return names, idx, dls, np.zeros((np.shape(coord.weights)[0] if coord.weights is not None else 0, 0))
-    w_all = np.asarray(coord.weights, np.float64)
-    pos_max = np.maximum(w_all.max(axis=0, initial=0.0), 0.0)
-    neg_max = np.maximum(-w_all.min(axis=0, initial=0.0), 0.0)
+    w_all = np.asarray(coord.weights)                   # float32 weights stay float32 (no 8-byte copy)
+    if not np.issubdtype(w_all.dtype, np.floating):
+        w_all = w_all.astype(np.float64)
+    pos_max = np.maximum(w_all.max(axis=0, initial=0.0).astype(np.float64), 0.0)
+    neg_max = np.maximum(-w_all.min(axis=0, initial=0.0).astype(np.float64), 0.0)
     lo = np.array([float(t.lo) for t in coord.targets])
     hi = np.array([float(t.hi) for t in coord.targets])
     with np.errstate(invalid="ignore"):
@@ -344,8 +346,10 @@ def exact_targets(coord: Any, dtype: Any = np.float64) -> tuple[list[str], list[
             src.append(j)
             factor.append(-1.0 / sigma)
     weights = np.empty((w_all.shape[0], len(src)), dtype)       # one pass: scale, cast, clip
-    np.multiply(w_all if src == list(range(len(src))) else w_all[:, src], np.asarray(factor), out=weights,
-                casting="unsafe")
+    fac = np.asarray(factor)
+    if np.dtype(dtype) == np.float32:           # float32 output: gather and scale in float32 (half the bytes)
+        w_all, fac = w_all.astype(np.float32, copy=False), fac.astype(np.float32)
+    np.multiply(w_all if src == list(range(len(src))) else w_all[:, src], fac, out=weights, casting="unsafe")
     np.maximum(weights, 0.0, out=weights)                       # each part keeps its own sign
     return names, idx, dls, weights
 

@@ -96,8 +96,9 @@ class _Blob:
         return self._add(acc, name)
 
     def sparse(self, count: int, kind: str, indices: np.ndarray, values: np.ndarray, name: str | None = None,
-               minmax: bool = False) -> int:
-        """A float accessor of ``count`` zeros with ``values`` at sorted ``indices`` (K,) (glTF sparse)."""
+               minmax: bool = False, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> int:
+        """A float accessor of ``count`` zeros with ``values`` at sorted ``indices`` (K,) (glTF sparse).
+        ``bounds``: the values' (min, max) per component when the caller has them already."""
         v = np.asarray(values, np.float32)
         acc: dict[str, Any] = {"componentType": FLOAT, "count": count, "type": kind}
         if len(v):
@@ -108,12 +109,43 @@ class _Blob:
         if minmax:
             width = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}[kind]
             flat = v.reshape(len(v), width)
-            lo = flat.min(0) if len(v) else np.zeros(width, np.float32)
-            hi = flat.max(0) if len(v) else np.zeros(width, np.float32)
+            if bounds is not None and len(v):
+                lo, hi = (np.asarray(b, np.float32) for b in bounds)
+            else:
+                lo = flat.min(0) if len(v) else np.zeros(width, np.float32)
+                hi = flat.max(0) if len(v) else np.zeros(width, np.float32)
             if len(v) < count:                               # the implicit zeros count too
                 lo, hi = np.minimum(lo, 0), np.maximum(hi, 0)
             acc["min"], acc["max"] = lo.tolist(), hi.tolist()
         return self._add(acc, name)
+
+    def targets(self, n: int, indices: list[np.ndarray], deltas: list[np.ndarray], names: list[str]) -> list[int]:
+        """Morph-target POSITION accessors for many targets of one coordinate set at once (what
+        :meth:`target` does per target, with the sorting and the min/max of all of them in a few array
+        passes: a face model has hundreds of small targets)."""
+        k = len(indices)
+        if k == 0:
+            return []
+        counts = np.array([len(i) for i in indices], np.int64)
+        if not counts.all():                       # an empty target: the per-target path keeps it simple
+            return [self.target(n, i, d, name=nm) for i, d, nm in zip(indices, deltas, names)]
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        idx = np.concatenate([np.asarray(i, np.int64) for i in indices])
+        d = np.concatenate([np.asarray(x, np.float32).reshape(-1, 3) for x in deltas])
+        seg = np.repeat(np.arange(k, dtype=np.int64), counts)
+        order = np.argsort(seg * (n + 1) + idx, kind="stable")    # by target, then by vertex (stable)
+        idx, d = idx[order], d[order]
+        lo, hi = np.minimum.reduceat(d, starts, axis=0), np.maximum.reduceat(d, starts, axis=0)
+        out = []
+        for j in range(k):
+            a, b = int(starts[j]), int(starts[j] + counts[j])
+            if counts[j] * 2 < n:
+                out.append(self.sparse(n, "VEC3", idx[a:b], d[a:b], names[j], minmax=True, bounds=(lo[j], hi[j])))
+            else:
+                dense = np.zeros((n, 3), np.float32)
+                dense[idx[a:b]] = d[a:b]
+                out.append(self.accessor(dense, "VEC3", ARRAY_BUFFER, minmax=True, name=names[j]))
+        return out
 
     def target(self, n: int, indices: np.ndarray, deltas: np.ndarray, name: str | None = None) -> int:
         """A morph-target POSITION accessor: sparse when it lists under half the vertices, else dense."""
@@ -344,7 +376,7 @@ def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets:
         if mesh.coord not in shared_pos:
             neutral = np.asarray(anim.coords[mesh.coord].neutral, np.float32)
             pos = blob.accessor(neutral, "VEC3", ARRAY_BUFFER, minmax=True, name=f"coord{mesh.coord}.POSITION")
-            tgs = [blob.target(n, idx[j], dls[j], name=names[j]) for j in range(len(names))]
+            tgs = blob.targets(n, idx, dls, names)
             shared_pos[mesh.coord] = (pos, tgs)
         pos, tgs = shared_pos[mesh.coord]
         key = (mesh.coord, np.asarray(mesh.faces).tobytes(), mesh_color(mesh),
@@ -421,9 +453,17 @@ def write_glb(fh: Any, doc: dict, parts: list) -> None:
     fh.write(js)
     if size:
         fh.write(struct.pack("<II", size + len(pad), 0x004E4942))
+        small: list = []                     # runs of small pieces (most morph targets) go out in one write
         for p in parts:
+            if len(p) < 65536:
+                small.append(p)
+                continue
+            if small:
+                fh.write(b"".join(small))
+                small = []
             fh.write(p)
-        fh.write(pad)
+        small.append(pad)
+        fh.write(b"".join(small))
 
 
 def write(animation: Any, path: Path, *, audio: Any = None, bake: bool = False, max_targets: int | None = None,
