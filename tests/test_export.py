@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from mpeg4fa.cli import main
@@ -124,6 +124,7 @@ def test_world_matrices_reproduce_the_synthetic_baked_points(anim):
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.floats(-300, 300, allow_nan=False), min_size=2, max_size=8),
        st.sampled_from([(-100.0, 0.0), (0.0, 50.0), (50.0, np.inf), (-np.inf, 0.0)]))
+@example([0.0, -2.225073858507e-311], (-np.inf, 0.0))    # a subnormal weight: 1/σ overflowed to inf
 def test_exact_targets_keep_the_sum_with_weights_in_0_1(ps, interval):
     """Sign split + σ normalisation must not change Σ w·deltas (D3) and keeps every weight in [0, 1]."""
     from mpeg4fa.animate.animation import DeformedCoord, MorphTarget

@@ -301,6 +301,10 @@ def local_is_static(anim: Any, m: int, rtol: float = 1e-6) -> bool:
     return True
 
 
+#: the smallest σ of exact_targets: 1/σ stays finite for subnormal weights
+_TINY = float(np.finfo(np.float64).tiny)
+
+
 def exact_targets(coord: Any, dtype: Any = np.float64) -> tuple[list[str], list[np.ndarray], list[np.ndarray],
                                                                  np.ndarray]:
     """A DeformedCoord's targets in viewer form (glTF morph targets, UsdSkel blend shapes).
@@ -332,14 +336,14 @@ def exact_targets(coord: Any, dtype: Any = np.float64) -> tuple[list[str], list[
         d = np.asarray(tg.deltas, np.float64)
         ind = np.asarray(tg.indices, np.int64)
         if pos_max[j] > 0 or neg_max[j] == 0:
-            sigma = max(length[j], pos_max[j]) or 1.0
+            sigma = max(length[j], pos_max[j], _TINY) if pos_max[j] > 0 or length[j] > 0 else 1.0
             names.append(tg.name)
             idx.append(ind)
             dls.append(d * sigma)
             src.append(j)
             factor.append(1.0 / sigma)
         if neg_max[j] > 0:
-            sigma = max(length[j], neg_max[j]) or 1.0
+            sigma = max(length[j], neg_max[j], _TINY)
             names.append(tg.name + "_neg")
             idx.append(ind)
             dls.append(d * -sigma)
