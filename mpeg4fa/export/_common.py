@@ -96,8 +96,10 @@ def check_animation(anim: Any, points: bool | Iterable[int] = True) -> None:
                 raise ValidationError(f"coord {c}: weights has shape {None if w is None else np.shape(w)}, "
                                       f"expected ({t}, {len(coord.targets)})")
             _finite(np.asarray(w), f"coord {c}: weights")
-        for tg in coord.targets:
-            _finite(np.asarray(tg.deltas), f"coord {c} target {tg.name!r}: deltas")
+        deltas = [np.asarray(tg.deltas) for tg in coord.targets]
+        if deltas and not np.isfinite(np.concatenate([d.reshape(-1) for d in deltas])).all():
+            for tg, d in zip(coord.targets, deltas):     # (one pass over all; per target only to name the bad one)
+                _finite(d, f"coord {c} target {tg.name!r}: deltas")
     for i, tr in enumerate(anim.transforms):
         if not -1 <= tr.parent < i:
             raise ValidationError(f"transform {i} {tr.name!r}: parent {tr.parent} must come before it (or be -1)")
