@@ -162,6 +162,15 @@ def test_check_refuses_nan_and_bad_shapes(anim, tmp_path):
     bad.coords[0].weights = w
     with pytest.raises(ValidationError, match=r"coord 0: weights holds a non-finite value at index \(1, 2\)"):
         write(bad, tmp_path / "x.glb")                           # the exact form writes the weights
+    bad.coords[0] = copy.copy(anim.coords[0])
+    bad.coords[0].targets = [copy.copy(t) for t in anim.coords[0].targets]
+    tg = bad.coords[0].targets[1]
+    d = np.asarray(tg.deltas).copy()
+    d[0, 2] = np.nan
+    tg.deltas = d
+    with pytest.raises(ValidationError, match=rf"coord 0 target '{tg.name}': deltas holds a non-finite value at "
+                                              r"index \(0, 2\)"):
+        write(bad, tmp_path / "x.glb")                           # named although checked in one pass
     bad.coords = anim.coords
     bad.meshes[0].points = pts
     bad.meshes[0].points = pts[:3]
