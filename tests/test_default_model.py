@@ -645,3 +645,20 @@ def test_thrust_eyeball_keeps_the_lids_draped_over_it(model, fp_where, fap_id):
             hidden += 1
             assert _first_hit(src1, back, P1[si], Fs) < _first_hit(src1, back, P1[sc], Fe), (fap_id, v1.round(2))
     assert hidden > 20
+
+
+@pytest.mark.parametrize("fap_id,corner", [(41, "3.7"), (42, "3.12")])
+def test_lifted_cheek_leaves_the_eye_corner_uncreased(model, fap_id, corner):
+    """lift_l/r_cheek at +256 ENS: the cheek point rises along the recipe's trajectory (full rate to 96 ENS,
+    then a fifth: 96 + 160 / 5 = 128 ENS) and no skin triangle within 1.5 IRISD0 of the eye's outer corner is
+    squeezed below 15 % of its area (formerly the cheek rose 12.6 mm into the lower lid and creased the skin from
+    the corner to the temple: 6.5 % and 1.5 %)."""
+    si, F = _skin(model)
+    labs = [f.label for f in spec.feature_points()]
+    V0, V1 = _deform(model, {})[si], _deform(model, {fap_id: 256.0})[si]
+    lead = model.feature_points[labs.index(spec.fap(fap_id).fdp_point)]
+    rise = (V1 - V0)[np.argmin(np.linalg.norm(V0 - lead, axis=1)), 1]
+    ens = model.fapu["ENS0"] / 1024.0
+    assert 0.8 * 128 * ens < rise < 1.2 * 128 * ens
+    near = np.linalg.norm(V0[F].mean(axis=1) - model.feature_points[labs.index(corner)], axis=1) < 1.5 * model.fapu["IRISD0"]
+    assert _area_ratio(V0, V1, F)[near].min() > 0.15
