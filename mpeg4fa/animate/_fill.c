@@ -18,8 +18,9 @@
  * a super-block of SB blocks) and in groups of 16: a group's 48 coordinate vectors (16 frames each) are staged,
  * transposed in registers (three 16 x 16 transposes) and written as whole 64-byte rows of 16 floats, with
  * streaming (non-temporal) stores where the CPU has them and the rows are 64-byte aligned: the output is
- * written once and not read back, so the stores need not fetch the lines first (measured: a third less time).  No Python API: mpeg4fa loads the library with ctypes and
- * calls it from several threads (ctypes releases the GIL), each on its own block range.
+ * written once and not read back, so the stores need not fetch the lines first (measured: a third less time).
+ * No Python API: mpeg4fa loads the library with ctypes and calls it from several threads (ctypes releases the
+ * GIL), each on its own block range.
  */
 #include <stdint.h>
 #include <string.h>
@@ -207,6 +208,12 @@ static inline __attribute__((always_inline)) void block_points(float *orow, int6
     }
 }
 
+static inline __attribute__((always_inline)) float clampf(float x, float l, float h)
+{
+    x = x < l ? l : x;
+    return x > h ? h : x;
+}
+
 /* weights of block b (D3, D5):
  *   w[j](t) = s_j * ((clamp(A[ch0_j](t), lo_j, hi_j) - c0_j) + (clamp(A[ch1_j](t), lo_j, hi_j) - c0_j))
  * with the second term only where ch1_j >= 0 and c0_j = clamp(0, lo_j, hi_j) */
@@ -221,16 +228,12 @@ static inline __attribute__((always_inline)) void block_weights(float *wt, int64
         const float l = lo[j], h = hi[j], z = c0[j], s = scale[j];
         const float *a = ampT + (int64_t)ch0[j] * ldamp + t0;
         float *w = wt + j * FB;
-        for (int i = 0; i < FB; i++) {
-            float x = a[i] < l ? l : a[i];
-            w[i] = (x > h ? h : x) - z;
-        }
+        for (int i = 0; i < FB; i++)
+            w[i] = clampf(a[i], l, h) - z;
         if (ch1[j] >= 0) {
             const float *a1 = ampT + (int64_t)ch1[j] * ldamp + t0;
-            for (int i = 0; i < FB; i++) {
-                float x = a1[i] < l ? l : a1[i];
-                w[i] += (x > h ? h : x) - z;
-            }
+            for (int i = 0; i < FB; i++)
+                w[i] += clampf(a1[i], l, h) - z;
         }
         for (int i = 0; i < FB; i++)
             w[i] *= s;

@@ -74,14 +74,12 @@ class _CoordPlan:
                         deltas=(ct.disp[j] * self.scale[j]).astype(np.float32))
             for j in range(n_t)]
         self._clip0 = np.clip(0.0, self.lo, self.hi) if n_t else np.zeros(0)
-        self._two: np.ndarray | None = None
+        self._two = np.nonzero(self.ch1 != _NO_CH)[0]    # targets driven by two channels (FAP 1/2, D5)
 
     def lengths(self, amp: np.ndarray) -> np.ndarray:
         """ℓ (T, n_t) float64 for channel amplitudes amp (T, N_CHANNELS + 1) (D3, D5)."""
         lo, hi, c0 = self.lo, self.hi, self._clip0
         out = np.clip(amp[:, self.ch0], lo, hi) - c0
-        if self._two is None:
-            self._two = np.nonzero(self.ch1 != _NO_CH)[0]     # targets driven by two channels (FAP 1/2, D5)
         two = self._two
         if two.size:                                         # the other targets' second term is exactly 0
             out[:, two] += np.clip(amp[:, self.ch1[two]], lo[two], hi[two]) - c0[two]

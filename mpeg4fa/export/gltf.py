@@ -141,10 +141,8 @@ class _Blob:
             a, b = int(starts[j]), int(starts[j] + counts[j])
             if counts[j] * 2 < n:
                 out.append(self.sparse(n, "VEC3", idx[a:b], d[a:b], names[j], minmax=True, bounds=(lo[j], hi[j])))
-            else:
-                dense = np.zeros((n, 3), np.float32)
-                dense[idx[a:b]] = d[a:b]
-                out.append(self.accessor(dense, "VEC3", ARRAY_BUFFER, minmax=True, name=names[j]))
+            else:                                  # (rare: a target moving half the vertices or more)
+                out.append(self.target(n, idx[a:b], d[a:b], name=names[j]))
         return out
 
     def target(self, n: int, indices: np.ndarray, deltas: np.ndarray, name: str | None = None) -> int:

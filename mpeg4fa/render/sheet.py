@@ -113,8 +113,8 @@ def sheet_stream(entries: list[SheetEntry], fps: float = 25.0):
             if val < 0:
                 neg_frame = k
             k += 1
-        for f, v in e.context:
-            st.values[neutral_frame if neutral_frame else k - 1:k, f - 1] = v
+        for f, v in e.context:                  # (an entry with a context has its own neutral frame)
+            st.values[neutral_frame:k, f - 1] = v
         where.append((neg_frame, k - 1, neutral_frame))
     return st, where
 
@@ -141,7 +141,8 @@ def compose_sheet(animation: Animation, entries: list[SheetEntry], where: list[t
                   view: str = "front", aa: bool | str = "ssaa", notes: list[str] | None = None,
                   title: str = "") -> np.ndarray:
     """Render and tile a contact sheet from an animation whose frame 0 is neutral and whose frames
-    ``where[i]`` are entry i's extremes; writes a PNG at ``path`` and returns the (H, W, 3) image.
+    ``where[i]`` = (negative or None, positive, own neutral or 0) are entry i's (:func:`sheet_stream`); writes a
+    PNG at ``path`` and returns the (H, W, 3) image.
 
     crop: frame each FAP's block on the feature points of its region (mouth, eyes, nose; whole face for
     cheeks, ears, head rotation); otherwise every cell shows the whole face.  notes: per entry an extra
@@ -166,8 +167,7 @@ def compose_sheet(animation: Animation, entries: list[SheetEntry], where: list[t
         whole = r.camera
         cams: dict[int, Any] = {}
         neutral: dict[int, np.ndarray] = {}
-        for i, (e, (neg, pos, *rest)) in enumerate(zip(entries, where)):
-            neutral_frame = rest[0] if rest else 0
+        for i, (e, (neg, pos, neutral_frame)) in enumerate(zip(entries, where)):
             key = e.group if crop else -1
             if key not in cams:
                 pts = _region_points(fp, e.group) if crop else None

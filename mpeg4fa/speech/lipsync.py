@@ -3,6 +3,7 @@ expression bookmarks (emoticons)."""
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from dataclasses import dataclass
@@ -109,9 +110,10 @@ def apply_expressions(stream: FapStream, marks: list[ExpressionMark], intensitie
             stream.set_fap(f, (base + v).astype(np.float32))
 
 
-def _expression_closure(eng: Coarticulator, t: np.ndarray, marks: list[ExpressionMark], cal: dict,
+def _expression_closure(eng: Coarticulator, t: np.ndarray, inten: np.ndarray, cal: dict,
                         press: float | np.ndarray, max_extra: float) -> tuple[np.ndarray, np.ndarray]:
-    """(intensities (7, T), FAP 5 extra (T,)) that keep bilabial closures closed on a calibrated model.
+    """(intensities (7, T), FAP 5 extra (T,)) that keep bilabial closures closed on a calibrated model, from
+    the marks' intensities ``inten`` (7, T) (:func:`expression_intensities`).
 
     An expression whose table opens the lips (``cal["expression_gap"]``) is cancelled inside closures by
     raising the lower lip further, by at most ``max_extra`` FAP 5 units (more distorts the face), through the
@@ -123,7 +125,6 @@ def _expression_closure(eng: Coarticulator, t: np.ndarray, marks: list[Expressio
     intensity under the closure weight (C¹ in time)."""
     from .coarticulation import CLOSURE_BILABIAL
 
-    inten = expression_intensities(t, marks)
     egap = {int(e): (np.asarray(lv, float), np.asarray(g, float)) for e, (lv, g) in cal["expression_gap"].items()}
 
     def total_gap(x: np.ndarray) -> np.ndarray:
@@ -177,6 +178,15 @@ def closure_carry(original: np.ndarray, dipped: np.ndarray, lowlevel: dict[int, 
             if f not in LIP_OPENING_FAPS:
                 out[:, f - 1] += dip[e] * v
     return out
+
+
+@functools.lru_cache(maxsize=1)
+def _expression_definitions() -> dict[int, dict[int, float]]:
+    """The expressions' low-level definitions (``facedefs/highlevel.toml``), read once per process (read-only
+    for :func:`closure_carry`)."""
+    from ..authoring.recipes import load_highlevel
+
+    return load_highlevel()[1]
 
 
 #: half-width (FAP units) of the C¹ ramp that starts handing a closure's lower-lip excess to the upper lip
@@ -286,7 +296,7 @@ def lipsync(timings: Timings, fps: float = 25.0, lang: str | PhonemeSet = "en", 
     stream = FapStream.empty(n, fps, name=name)
     t = stream.times
     marks = [x for x in (parse_bookmark(b) for b in timings.bookmarks) if x is not None] if expressions else []
-    inten = None
+    inten = original = None
     v = eng.evaluate(t)
     _lip_transfer(eng, t, v, cal)
     if marks and cal.get("expression_gap") and (cal.get("fap5_response") or cal.get("fap5_per_unit", 0) > 0):
@@ -294,15 +304,14 @@ def lipsync(timings: Timings, fps: float = 25.0, lang: str | PhonemeSet = "en", 
         # motion, after the hand-over to the upper lip): the compensation starts from there on the response
         base = eng.faps(v)[:, 4]
         budget = float(pset.param("bilabial", "max_expression_compensation", 150.0))
-        inten, extra = _expression_closure(eng, t, marks, cal, base, budget)
+        original = expression_intensities(t, marks)
+        inten, extra = _expression_closure(eng, t, original, cal, base, budget)
         v = eng.evaluate(t, closure_extra=extra)
         _lip_transfer(eng, t, v, cal)
     faps = eng.faps(v)
     m = eng.fap_mask()
     if inten is not None and carry:
-        from ..authoring.recipes import load_highlevel
-
-        add = closure_carry(expression_intensities(t, marks), inten, load_highlevel()[1])
+        add = closure_carry(original, inten, _expression_definitions())
         used = np.abs(add).max(axis=0) > 0
         faps = faps + add
         m = m | used
