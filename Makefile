@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
-SOURCES := $(shell find mpeg4fa models facedefs -type f \( -name "*.py" -o -name "*.csv" -o -name "*.toml" -o -name "*.wrl" -o -name "*.gz" -o -name "*.json" -o -name "*.c" \) 2>/dev/null) pyproject.toml setup.py
+SOURCES := $(shell find mpeg4fa models facedefs conformance/cases -type f \( -name "*.py" -o -name "*.csv" -o -name "*.toml" -o -name "*.wrl" -o -name "*.gz" -o -name "*.json" -o -name "*.c" -o -name "*.npz" -o -name "*.fap" -o -name "*.bt" -o -name "*.md" \) 2>/dev/null) pyproject.toml setup.py
 DEMO_OUT ?= demo_out
 
 .PHONY: install test demo bench model conformance-regen fuzz readme clean
@@ -12,13 +12,17 @@ install: $(STAMP)
 
 # Non-editable install (package data must come from the wheel); reinstalled when sources change.
 $(STAMP): $(SOURCES)
+	bash tools/system_deps.sh
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
+	rm -rf build *.egg-info   # a stale setuptools build/ would ship files the sources no longer have
 	$(PY) -m pip install --quiet ".[test]"
 	touch $(STAMP)
 
+# The suite runs against the installed wheel: -P keeps the checkout off sys.path (tests/test_shipped.py checks it).
 test: $(STAMP)
-	VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow $(PY) -m pytest tests
+	bash tools/system_deps.sh --test
+	VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow $(PY) -P -m pytest tests
 
 demo: $(STAMP)
 	VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow $(VENV)/bin/mpeg4fa demo -o $(DEMO_OUT)

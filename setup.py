@@ -16,18 +16,27 @@ fill = Extension(
     optional=True,
 )
 
-# the conformance cases are data folders (conformance/cases/<name>/): listed as packages of their own so that
-# setuptools ships their files on purpose (not as undeclared implicit packages, which it warns about)
+# The wheel ships the conformance *cases* (conformance/cases/ as the package mpeg4fa._conformance), not their
+# generator (conformance/*.py stays in the checkout).  Each case folder is listed as a package of its own so that
+# setuptools ships its files on purpose (not as undeclared implicit packages, which it warns about).
 _cases = sorted(p.name for p in Path(__file__).resolve().parent.joinpath("conformance", "cases").iterdir()
                 if p.is_dir() and p.name.isidentifier())
-_case_packages = ["mpeg4fa._conformance.cases"] + [f"mpeg4fa._conformance.cases.{c}" for c in _cases]
+_case_packages = [f"mpeg4fa._conformance.{c}" for c in _cases]
 
 setup(
     packages=find_packages(include=["mpeg4fa", "mpeg4fa.*"]) + ["mpeg4fa.spec.data", "mpeg4fa._models",
                                                               "mpeg4fa._facedefs", "mpeg4fa._conformance"]
     + _case_packages,
     package_dir={"mpeg4fa._models": "models", "mpeg4fa._facedefs": "facedefs",
-                 "mpeg4fa._conformance": "conformance"},
-    package_data={pkg: ["*"] for pkg in _case_packages[1:]},
+                 "mpeg4fa._conformance": "conformance/cases"},
+    # all package data is declared here (a [tool.setuptools.package-data] table in pyproject.toml would replace
+    # this whole mapping, which is how the case folders were once left out of the wheel)
+    package_data={
+        "mpeg4fa": ["py.typed"],
+        "mpeg4fa.spec.data": ["*.csv"],
+        "mpeg4fa._models": ["*.wrl", "*.wrl.gz", "*.bt", "*.json", "*.toml", "*.md"],
+        "mpeg4fa._facedefs": ["*.toml", "*.json", "*.md", "*/*.toml", "*/*.json", "*/*.md"],
+        **{pkg: ["*"] for pkg in _case_packages},
+    },
     ext_modules=[fill],
 )

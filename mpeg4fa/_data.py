@@ -1,7 +1,7 @@
 """Where the package's data folders are: ``models/`` (the default face), ``facedefs/`` (recipes, phoneme
 sets) and ``conformance/`` (the suite).  A wheel ships them as the packages ``mpeg4fa._models``,
-``mpeg4fa._facedefs`` and ``mpeg4fa._conformance`` (setup.py); a source checkout, whose ``mpeg4fa/`` shadows
-the installed copy, has them as top-level folders beside ``mpeg4fa/``."""
+``mpeg4fa._facedefs`` and ``mpeg4fa._conformance`` (setup.py: the last is ``conformance/cases/``, the case
+folders alone, without their generator); a source checkout has them as top-level folders beside ``mpeg4fa/``."""
 
 from __future__ import annotations
 
@@ -13,10 +13,21 @@ FOLDERS = ("models", "facedefs", "conformance")
 
 
 def data_dir(name: str) -> Traversable:
-    """The data folder ``name`` (one of :data:`FOLDERS`) as an importlib.resources Traversable."""
+    """The data folder ``name`` (one of :data:`FOLDERS`) as an importlib.resources Traversable
+    (``conformance``: the folder of case folders)."""
     if name not in FOLDERS:
         raise ValueError(f"unknown data folder {name!r}")
     try:
         return resources.files(f"mpeg4fa._{name}")
     except ModuleNotFoundError:
-        return Path(__file__).resolve().parent.parent / name
+        base = Path(__file__).resolve().parent.parent / name
+        return base / "cases" if name == "conformance" else base
+
+
+def data_path(name: str) -> Path:
+    """The data folder ``name`` as a file-system path (the installed package folder, or the checkout's)."""
+    found = data_dir(name)
+    if isinstance(found, Path):
+        return found
+    paths = getattr(found, "_paths", None)  # a namespace package (no __init__.py): importlib's MultiplexedPath
+    return Path(paths[0]) if paths else Path(str(found))

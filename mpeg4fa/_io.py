@@ -30,8 +30,13 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
         raise ExportError(f"{target}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + "".join(target.suffixes[-1:]),
-                               dir=folder)
+    if target.is_dir():
+        raise ExportError(f"{target}: is a folder, expected a file name")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + "".join(target.suffixes[-1:]),
+                                   dir=folder)
+    except OSError as exc:  # a read-only or full file system, no permission
+        raise ExportError(f"{target}: cannot write: {exc.strerror or exc}") from None
     os.close(fd)
     tmp_path = Path(tmp)
     os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual permissions
@@ -72,7 +77,10 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
         raise ExportError(f"{target}: folder {parent} does not exist")
     if target.exists() and not target.is_dir():
         raise ExportError(f"{target}: exists and is not a folder")
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=parent))
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=parent))
+    except OSError as exc:
+        raise ExportError(f"{target}: cannot write: {exc.strerror or exc}") from None
     try:
         yield tmp
         target.mkdir(exist_ok=True)

@@ -100,10 +100,10 @@ class CaseResult:
 # ----------------------------------------------------------------------------------------------- loading
 
 def default_root() -> Path:
-    """The suite's cases: the installed package ``mpeg4fa._conformance``, or ``conformance/`` of a checkout."""
-    from ._data import data_dir
+    """The suite's cases: the installed package ``mpeg4fa._conformance``, or ``conformance/cases`` of a checkout."""
+    from ._data import data_path
 
-    return Path(str(data_dir("conformance").joinpath("cases")))
+    return data_path("conformance")
 
 
 def load_case(path: Path) -> ConformanceCase:

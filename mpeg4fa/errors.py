@@ -8,6 +8,7 @@ bug.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 
@@ -20,12 +21,40 @@ def line_col(doc: str, pos: int) -> tuple[int, int]:
     return line, pos - last
 
 
+_PATH_HEAD = re.compile(r"^([^\s:]+\.[A-Za-z0-9]{1,8}|[^\s:]*/[^\s:]*): (.*)$", re.S)
+
+
 class Mpeg4faError(Exception):
-    """Base class of the errors mpeg4fa raises on purpose."""
+    """Base class of the errors mpeg4fa raises on purpose.
+
+    ``source`` (a path) and ``byte_offset`` may be given as keywords; the CLI prints ``source:@OFFSET: error:
+    message`` (or ``source: error: message``).  Without them, a message written as ``"PATH: text"`` (PATH with
+    a file suffix or a slash) is printed the same way (:meth:`split`).
+    """
+
+    def __init__(self, *args: object, source: str | None = None, byte_offset: int | None = None) -> None:
+        super().__init__(*args)
+        if source is not None:
+            self.source = str(source)
+        if byte_offset is not None:
+            self.byte_offset = int(byte_offset)
 
     def location(self) -> str:
-        """``file:line:col`` (or ``file``/empty) for CLI messages."""
+        """``file:line:col`` (or ``file:@byte``, ``file``, empty) for CLI messages."""
+        src = getattr(self, "source", None)
+        off = getattr(self, "byte_offset", None)
+        if src:
+            return f"{src}:@{off}" if off is not None else str(src)
         return ""
+
+    def split(self) -> tuple[str, str]:
+        """(location, message) for the CLI's one-line ``location: error: message`` form."""
+        loc, msg = self.location(), self.message
+        if not loc:
+            m = _PATH_HEAD.match(msg)
+            if m:
+                return m.group(1), m.group(2)
+        return loc, msg
 
     @property
     def message(self) -> str:
@@ -70,7 +99,7 @@ class ParseError(Mpeg4faError, ValueError):
         if self.lineno is not None:
             return f"{self.source}:{self.lineno}:{self.colno or 1}"
         if self.byte_offset is not None:
-            return f"{self.source}:byte {self.byte_offset}"
+            return f"{self.source}:@{self.byte_offset}"
         return self.source
 
     def __str__(self) -> str:

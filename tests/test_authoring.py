@@ -11,7 +11,7 @@ import pytest
 from mpeg4fa import spec
 from mpeg4fa.errors import Mpeg4faError, ValidationError
 
-pytest.importorskip("igl")
+import igl  # noqa: F401  (a required dependency: imported, never skipped for)
 
 RADII = np.array([72.0, 100.0, 85.0])
 CENTRE = np.array([0.0, -10.0, 0.0])

@@ -8,7 +8,7 @@ import pytest
 
 from mpeg4fa import spec
 
-pytest.importorskip("fast_simplification")
+import fast_simplification  # noqa: F401  (required dependency)
 
 
 @pytest.fixture(scope="module")

@@ -22,9 +22,9 @@ from mpeg4fa.model.build import (D1_POINTS, face_def_mesh, face_def_tables, face
                                  indexed_face_set, shape, synthetic_face, transform)
 
 if not kernel.available():
-    if os.environ.get("MPEG4FA_REQUIRE_KERNEL") == "1":
-        raise RuntimeError(f"MPEG4FA_REQUIRE_KERNEL=1 but {kernel.unavailable_reason()}")
-    pytest.skip(f"compiled kernel not available: {kernel.unavailable_reason()}", allow_module_level=True)
+    from _support import optional
+
+    optional("kernel", f"compiled kernel not available: {kernel.unavailable_reason()}", allow_module_level=True)
 
 HS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -270,7 +270,9 @@ def test_the_portable_build_without_clones_or_streaming_gives_the_same_numbers(t
 
     cc = shutil.which("gcc") or shutil.which("cc")
     if cc is None:
-        pytest.skip("no C compiler to build the portable variant")
+        from _support import optional
+
+        optional("kernel", "no C compiler to build the portable variant")
     src = Path(kernel.__file__).with_name("_fill.c")
     if not src.exists():
         src = Path(__file__).resolve().parents[1] / "mpeg4fa" / "animate" / "_fill.c"

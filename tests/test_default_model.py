@@ -9,7 +9,7 @@ import pytest
 
 from mpeg4fa import spec
 
-pytest.importorskip("igl")
+import igl  # noqa: F401  (a required dependency: imported, never skipped for)
 
 
 @pytest.fixture(scope="module")

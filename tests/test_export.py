@@ -245,7 +245,7 @@ def test_obj_sequence(anim, tmp_path):
 
 
 def test_obj_loads_in_trimesh_with_all_vertices(anim, tmp_path):
-    trimesh = pytest.importorskip("trimesh")
+    import trimesh
     write(anim, tmp_path / "s", format="obj")
     scene = trimesh.load(tmp_path / "s" / "frame_00003.obj", process=False, force="scene")
     assert len(scene.geometry) == len(anim.meshes)
@@ -285,7 +285,7 @@ def test_ply_sequence(anim, tmp_path):
 
 
 def test_ply_loads_in_trimesh(anim, tmp_path):
-    trimesh = pytest.importorskip("trimesh")
+    import trimesh
     files = write(anim, tmp_path / "ply", format="ply")
     mesh = trimesh.load(files[0], process=False)
     np.testing.assert_array_equal(mesh.vertices, np.concatenate([m.points[0] for m in anim.meshes]))

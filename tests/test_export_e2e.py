@@ -8,9 +8,9 @@ import pytest
 
 from mpeg4fa.export import FORMATS, write
 
-scene_mod = pytest.importorskip("mpeg4fa.scene")
-model_mod = pytest.importorskip("mpeg4fa.model")
-animate = pytest.importorskip("mpeg4fa.animate")
+import mpeg4fa.animate as animate
+import mpeg4fa.model as model_mod
+import mpeg4fa.scene as scene_mod
 
 # D9 worked example extended: the Jaw IndexedFaceSet is USE'd twice (two instances of one Coordinate) under a
 # Transform with center, scaleOrientation and non-uniform scale driven by FAP 48 (rotation, AU, D4), and a
@@ -73,7 +73,6 @@ def test_glb_and_gltf(anim, tmp_path):
 
 @pytest.mark.parametrize("kw", [{}, {"usd_skel": True}])
 def test_usd(anim, tmp_path, kw):
-    pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom, UsdSkel
     from test_export_usd import mesh_prims, validation_errors, world
 
@@ -124,7 +123,6 @@ def test_decoded_without_exact_form(tmp_path):
     write(a, tmp_path / "n.glb", diagnostics=notes)
     assert {d.code for d in notes} == {"gltf-no-exact-form"}
     assert_matches(a, tmp_path / "n.glb")
-    pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom
     from test_export_usd import mesh_prims, world
 
@@ -159,7 +157,6 @@ def test_cli_decode_to_glb_and_usd(tmp_path):
     got = evaluate(doc, blob, times)
     for m in range(2):
         np.testing.assert_allclose(got[m], npz[m], atol=3e-5)
-    pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom
     from test_export_usd import mesh_prims, world
 
@@ -172,7 +169,6 @@ def test_cli_decode_to_glb_and_usd(tmp_path):
 
 def test_glb_matches_the_decoders_npz(anim, tmp_path):
     """The issue's criterion: GLB weights and channels evaluated at each frame time give the NPZ points."""
-    pytest.importorskip("mpeg4fa.export.npz", reason="the NPZ writer (decoder issue) is not in this tree yet")
     from test_export_gltf import evaluate, load
 
     files = write(anim, tmp_path / "a.npz")

@@ -142,7 +142,9 @@ def assert_matches(anim, path: Path) -> dict:
 
 def validate(path: Path) -> dict:
     if shutil.which("node") is None or not (CHECKER.parent / "node_modules" / "gltf-validator").is_dir():
-        pytest.skip("Khronos gltf-validator not installed (cd tools/gltf && npm install)")
+        from _support import optional
+
+        optional("gltf-validator", "Khronos gltf-validator not installed (cd tools/gltf && npm install)")
     r = subprocess.run(["node", str(CHECKER), str(path)], capture_output=True, text=True, timeout=60)
     report = json.loads(r.stdout.splitlines()[0])
     assert report["numErrors"] == 0 and r.returncode == 0, report["messages"]

@@ -12,7 +12,7 @@ from mpeg4fa.errors import ExportError
 from mpeg4fa.export import write
 from mpeg4fa.export.synthetic import synthetic_animation
 
-pxr = pytest.importorskip("pxr")
+import pxr
 from pxr import Sdf, Usd, UsdGeom, UsdMedia, UsdSkel, UsdValidation  # noqa: E402
 
 

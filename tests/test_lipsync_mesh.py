@@ -134,10 +134,7 @@ def test_calibration_cancels_expressions_that_open_the_lips():
 def _default_model():
     from mpeg4fa.model import load_model
 
-    try:
-        return load_model(None)
-    except (ValidationError, FileNotFoundError) as exc:
-        pytest.skip(f"no embedded default model in this build yet: {exc}")
+    return load_model(None)
 
 
 def test_default_model_closes_every_bilabial(realdata):

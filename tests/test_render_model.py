@@ -20,10 +20,7 @@ def luma(img: np.ndarray) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def model():
-    try:
-        return mpeg4fa.load_model(None)
-    except ValidationError as exc:
-        pytest.skip(f"no default model in this build: {exc}")
+    return mpeg4fa.load_model(None)
 
 
 def _stream(**faps):

@@ -192,7 +192,7 @@ def test_invalid_utf8_byte_offset(tmp_path):
         load(p)
     bad = data.index(b"\xe9")
     assert info.value.byte_offset == bad
-    assert f"byte {bad}" in str(info.value)
+    assert f":@{bad}:" in str(info.value)
 
 
 def test_binary_inputs_unsupported(tmp_path):

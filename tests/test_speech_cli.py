@@ -21,8 +21,16 @@ def _has_espeak() -> bool:
         return False
 
 
-needs_espeak = pytest.mark.skipif(not _has_espeak(), reason="libespeak-ng is not installed "
-                                  "(apt-get install espeak-ng; .ci/run installs it)")
+@pytest.fixture
+def espeak_available() -> None:
+    """Skip without libespeak-ng (an optional tool), or fail under MPEG4FA_REQUIRE (CI)."""
+    if not _has_espeak():
+        from _support import optional
+
+        optional("espeak", "libespeak-ng is not installed (apt-get install espeak-ng; make install does it)")
+
+
+needs_espeak = pytest.mark.usefixtures("espeak_available")
 
 
 def test_lipsync_command_writes_a_readable_fap(tmp_path, capsys):

@@ -90,8 +90,8 @@ def report_error(exc: BaseException) -> None:
             text = f"{loc}: error: {text[len(loc) + 2:]}"
         click.echo(text, err=True)
     elif isinstance(exc, Mpeg4faError):
-        loc = exc.location()
-        click.echo(f"{loc}: error: {exc.message}" if loc else f"error: {exc.message}", err=True)
+        loc, message = exc.split()
+        click.echo(f"{loc}: error: {message}" if loc else f"error: {message}", err=True)
     else:  # pragma: no cover
         raise exc
 
@@ -115,6 +115,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except BrokenPipeError:  # pragma: no cover
         return 0
+    except OSError as exc:  # a failed read or write the command did not wrap: still one positioned line
+        where = exc.filename if exc.filename is not None else ""
+        reason = exc.strerror or str(exc)
+        click.echo(f"{where}: error: {reason}" if where else f"error: {reason}", err=True)
+        return 2
     return int(rv or 0)
 
 

@@ -49,3 +49,8 @@ def progress(items: Iterable[T], total: int | None, description: str, enabled: b
         for item in items:
             yield item
             bar.advance(task)
+
+
+def plural(n: int, word: str, many: str | None = None) -> str:
+    """``"1 error"``, ``"2 errors"`` (``many``: an irregular plural)."""
+    return f"{n} {word if n == 1 else (many or word + 's')}"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ._common import console, echo_json, json_option
+from ._common import console, echo_json, json_option, plural
 
 
 @click.command("conformance")
@@ -52,6 +52,6 @@ def conformance(directory: str | None, decoder: str | None, select: str | None, 
         if not con.is_terminal:
             con.width = 160
         con.print(table)
-        con.print(f"{tot['total']} cases: {tot['pass']} passed, {tot['fail']} failed, {tot['error']} errors")
+        con.print(f"{plural(tot['total'], 'case')}: {tot['pass']} passed, {tot['fail']} failed, {plural(tot['error'], 'error')}")
     if tot["pass"] != tot["total"]:
         raise click.exceptions.Exit(1)

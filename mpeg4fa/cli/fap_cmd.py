@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from ._common import plural
+
 RANGE_CHOICES = click.Choice(["default", "strict", "lenient"])
 
 
@@ -41,4 +43,4 @@ def convert(in_path: str, out_path: str, lenient: bool, v20_divisor: float, rang
     if s.version == "2.0" and v20_divisor != 1:
         note = f"; version-2.0 values divided by {v20_divisor:g}"
     click.echo(f"wrote {out_path}: {s.n_frames} frames at {s.fps:g} fps, version 2.1 "
-               f"(read {in_path} as version {s.version}{note}; {len(s.warnings)} warnings)", err=True)
+               f"(read {in_path} as version {s.version}{note}; {plural(len(s.warnings), 'warning')})", err=True)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from ._common import echo_json
+from ._common import echo_json, plural
 
 
 def _finish(scene, out: str, notes: list[str], as_json: bool, extra: dict | None = None) -> None:
@@ -26,7 +26,7 @@ def _finish(scene, out: str, notes: list[str], as_json: bool, extra: dict | None
             click.echo(f"  note: {n}")
         for f in errors + warnings:
             click.echo(f"  {f}")
-        click.echo(f"validate: {len(errors)} errors, {len(warnings)} warnings "
+        click.echo(f"validate: {plural(len(errors), 'error')}, {plural(len(warnings), 'warning')} "
                    f"({len(findings) - len(errors) - len(warnings)} notes; `mpeg4fa validate {out} --info`)")
     if errors:
         click.get_current_context().exit(2)

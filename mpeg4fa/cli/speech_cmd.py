@@ -10,6 +10,7 @@ from pathlib import Path
 
 import click
 
+from ..errors import ExportError
 from ._common import echo_json, json_option
 
 _FORMATS = ["auto", "plain", "pho", "textgrid", "espeak", "polly", "azure"]
@@ -87,7 +88,8 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
 @click.option("-m", "--model", "model_path", type=click.Path(dir_okay=False), default=None,
               help="Face model for .mp4 (default: the embedded default model); the lip closure is "
               "calibrated on it (jaw compensation, neutral lip gap).")
-@click.option("--size", type=int, default=512, show_default=True, help="Video size in pixels (.mp4).")
+@click.option("--size", type=click.IntRange(16, 4096), default=512, show_default=True,
+              help="Video size in pixels (.mp4; even).")
 @json_option
 def say(text, output, voice, fps, rate, model_path, size, as_json):
     """Text -> espeak-ng speech + phoneme events -> coarticulation -> FAP stream -> talking face.
@@ -102,6 +104,13 @@ def say(text, output, voice, fps, rate, model_path, size, as_json):
     if ext not in (".mp4", ".fap", ".wav"):
         raise click.BadParameter(f"output must end in .mp4, .fap or .wav, not {ext or 'nothing'!r}",
                                  param_hint="-o/--output")
+    if not text.strip():
+        raise click.BadParameter("the text is empty: nothing to say", param_hint="TEXT")
+    if ext == ".mp4" and size % 2:
+        raise click.BadParameter(f"{size} is odd: H.264 needs an even size", param_hint="--size")
+    folder = out.parent if str(out.parent) else Path(".")
+    if not folder.is_dir():
+        raise ExportError(f"{out}: folder {folder} does not exist")
     model, cal = None, {}
     if ext == ".mp4" or model_path:
         model, cal = _calibrated(model_path)
@@ -117,7 +126,10 @@ def say(text, output, voice, fps, rate, model_path, size, as_json):
         from ..render import render_video
 
         anim = decode(model, u.stream, exact=False)
-        fd, tmp = tempfile.mkstemp(suffix=".wav", prefix=".say-", dir=str(out.parent) if str(out.parent) else ".")
+        try:
+            fd, tmp = tempfile.mkstemp(suffix=".wav", prefix=".say-", dir=str(folder))
+        except OSError as exc:
+            raise ExportError(f"{out}: cannot write: {exc.strerror or exc}") from None
         os.close(fd)
         try:
             write_wav(tmp, u.speech.samples, u.speech.sample_rate)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ._common import echo_json
+from ._common import echo_json, plural
 
 
 @click.command()
@@ -51,5 +51,5 @@ def validate(scene, stream, as_json, strict, select, ignore, no_motion, face, li
             hint = f"  (hint: {f.hint})" if f.hint else ""
             click.echo(f"  {loc:>9s}  {f.severity:7s} {f.code}  {f.message}{hint}")
         counts = {s: sum(1 for f in findings if f.severity == s) for s in ("error", "warning", "info")}
-        click.echo(f"{counts['error']} errors, {counts['warning']} warnings, {counts['info']} notes", err=True)
+        click.echo(f"{plural(counts['error'], 'error')}, {plural(counts['warning'], 'warning')}, {plural(counts['info'], 'note')}", err=True)
     click.get_current_context().exit(exit_status(findings, strict))

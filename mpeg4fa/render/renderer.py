@@ -69,7 +69,9 @@ def _as_meshes(source: Animation | Sequence[AnimatedMesh]) -> tuple[list[Animate
 def _size(size: int | tuple[int, int]) -> tuple[int, int]:
     w, h = (size, size) if isinstance(size, (int, np.integer)) else (int(size[0]), int(size[1]))
     if w < 8 or h < 8 or w > 8192 or h > 8192:
-        raise ValueError(f"image size {w}x{h} is outside 8..8192 pixels")
+        from ..errors import ValidationError
+
+        raise ValidationError(f"image size {w}x{h} is outside 8..8192 pixels")
     return int(w), int(h)
 
 

@@ -51,8 +51,8 @@ def decode_bytes(data: bytes, source: str) -> str:
     """UTF-8 (BOM skipped); an invalid byte is a ParseError with its byte offset."""
     if b"\x00" in data[:4096]:
         nul = data.index(b"\x00")
-        raise UnsupportedError(f"{source}: byte {nul} is NUL: a binary file (binary BIFS is not supported, "
-                               "D9)")
+        raise UnsupportedError("a NUL byte: a binary file (binary BIFS is not supported, D9)", source=source,
+                               byte_offset=nul)
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
