@@ -104,7 +104,8 @@ class ParseError(Mpeg4faError, ValueError):
 
     def __str__(self) -> str:
         head = f"{self.location()}: {self.msg}"
-        if self.snippet is not None and self.colno is not None and len(self.snippet) < 500:
+        if self.snippet is not None and self.colno is not None and len(self.snippet) < 500 \
+                and self.snippet.replace("\t", " ").isprintable():  # never echo binary bytes
             caret = " " * (max(self.colno, 1) - 1) + "^"
             return f"{head}\n    {self.snippet.expandtabs(1)}\n    {caret}"
         return head

@@ -107,8 +107,13 @@ def main(argv: list[str] | None = None) -> int:
     except click.Abort:
         click.echo("aborted", err=True)
         return 2
+    except click.UsageError as exc:  # one line, like every other error: "mpeg4fa CMD: error: ..."
+        where = exc.ctx.command_path if exc.ctx is not None else "mpeg4fa"
+        hint = f" (see '{where} --help')" if exc.ctx is not None else ""
+        click.echo(f"{where}: error: {exc.format_message()}{hint}", err=True)
+        return 2
     except click.ClickException as exc:
-        exc.show()
+        click.echo(f"error: {exc.format_message()}", err=True)
         return 2
     except Mpeg4faError as exc:
         report_error(exc)

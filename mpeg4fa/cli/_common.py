@@ -54,3 +54,29 @@ def progress(items: Iterable[T], total: int | None, description: str, enabled: b
 def plural(n: int, word: str, many: str | None = None) -> str:
     """``"1 error"``, ``"2 errors"`` (``many``: an irregular plural)."""
     return f"{n} {word if n == 1 else (many or word + 's')}"
+
+
+class InputPath(click.ParamType):
+    """An input file (or folder) checked the same way by every command: a missing, unreadable or wrong-kind
+    path is ``PATH: error: cannot read: ...`` (exit 2), not a click usage message."""
+
+    name = "path"
+
+    def __init__(self, folder: bool = False) -> None:
+        self.folder = folder
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> str:
+        import os
+
+        from ..errors import ValidationError
+
+        path = os.fspath(value)
+        if not os.path.exists(path):
+            raise ValidationError("cannot read: No such file or directory", source=path)
+        if self.folder and not os.path.isdir(path):
+            raise ValidationError("cannot read: not a folder", source=path)
+        if not self.folder and os.path.isdir(path):
+            raise ValidationError("cannot read: is a folder, expected a file", source=path)
+        if not os.access(path, os.R_OK):
+            raise ValidationError("cannot read: Permission denied", source=path)
+        return path

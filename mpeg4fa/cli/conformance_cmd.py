@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import click
 
-from ._common import console, echo_json, json_option, plural
+from ._common import InputPath, console, echo_json, json_option, plural
 
 
 @click.command("conformance")
-@click.argument("directory", required=False, type=click.Path(exists=True, file_okay=False))
+@click.argument("directory", required=False, type=InputPath(folder=True))
 @click.option("--decoder", "decoder", default=None, metavar="CMD",
               help="External decoder command with placeholders {scene} {stream} {out} {options}, e.g. "
                    "'mydec {scene} {stream} {out}'. Use 'mpeg4fa-cli' for mpeg4fa's own decode command. "

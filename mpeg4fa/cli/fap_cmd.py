@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ._common import plural
+from ._common import InputPath, plural
 
 RANGE_CHOICES = click.Choice(["default", "strict", "lenient"])
 
@@ -15,7 +15,7 @@ def fap() -> None:
 
 
 @fap.command("convert")
-@click.argument("in_path", metavar="IN", type=click.Path(dir_okay=False))
+@click.argument("in_path", metavar="IN", type=InputPath())
 @click.argument("out_path", metavar="OUT", type=click.Path(dir_okay=False))
 @click.option("--lenient", is_flag=True,
               help="Turn the recoverable problems of D14.10 into warnings (truncated last record dropped, "

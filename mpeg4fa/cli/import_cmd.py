@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from ._common import echo_json, plural
+from ._common import InputPath, echo_json, plural
 
 
 def _finish(scene, out: str, notes: list[str], as_json: bool, extra: dict | None = None) -> None:
@@ -38,7 +38,7 @@ def import_() -> None:
 
 
 @import_.command("candide")
-@click.argument("wfm", type=click.Path(exists=True, dir_okay=False))
+@click.argument("wfm", type=InputPath())
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output scene (.wrl, .wrl.gz, .bt).")
 @click.option("--shape", "shapes", multiple=True, metavar="NAME=VALUE", help="Apply a shape unit (repeatable).")
 @click.option("--json", "as_json", is_flag=True)
@@ -62,9 +62,9 @@ def candide(wfm: str, output: str, shapes: tuple[str, ...], as_json: bool) -> No
 
 
 @import_.command("xface")
-@click.argument("fdp", type=click.Path(exists=True, dir_okay=False))
+@click.argument("fdp", type=InputPath())
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False))
-@click.option("--mesh", type=click.Path(exists=True, dir_okay=False), help="Mesh file instead of the FDP's Rest mesh.")
+@click.option("--mesh", type=InputPath(), help="Mesh file instead of the FDP's Rest mesh.")
 @click.option("--check", is_flag=True, help="Report the residual against a direct raised-cosine evaluation.")
 @click.option("--json", "as_json", is_flag=True)
 def xface(fdp: str, output: str, mesh: str | None, check: bool, as_json: bool) -> None:
@@ -83,7 +83,7 @@ def xface(fdp: str, output: str, mesh: str | None, check: bool, as_json: bool) -
 
 
 @import_.command("obj")
-@click.argument("mesh", type=click.Path(exists=True, dir_okay=False))
+@click.argument("mesh", type=InputPath())
 @click.option("--landmarks", default="mediapipe", show_default=True,
               help="Built-in map name (mediapipe) or a JSON/TOML feature-point map file.")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False))

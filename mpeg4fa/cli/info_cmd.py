@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import click
 
-from ._common import echo_json, json_option
+from ._common import InputPath, echo_json, json_option
 
 
 def _fap_info(path: str, as_json: bool) -> None:
@@ -30,7 +30,7 @@ def _fap_info(path: str, as_json: bool) -> None:
 
 
 @click.command("info")
-@click.argument("path", type=click.Path(dir_okay=False))
+@click.argument("path", type=InputPath())
 @click.option("--format", "fmt", type=click.Choice(["auto", "vrml", "bt"]), default="auto", show_default=True,
               help="Scene format (D9: auto detects the '#VRML V2.0 utf8' header, else BT).")
 @click.option("--strict-bifs", is_flag=True, help="Refuse FAP/FDP field-name aliases (D17).")
@@ -45,6 +45,10 @@ def info(path: str, fmt: str, strict_bifs: bool, as_json: bool) -> None:
     from ..scene.summary import summary, summary_text
 
     d = summary(load(path, format=fmt, strict_bifs=strict_bifs))
+    if not d["nodes"] and not d["protos"]:
+        from ..errors import ValidationError
+
+        raise ValidationError("the scene is empty: no nodes (is this the right file?)", source=path)
     if as_json:
         echo_json(d)
     else:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from ._common import console, echo_json, json_option
+from ._common import InputPath, console, echo_json, json_option
 
 VIEW_CHOICES = ("front", "three-quarter", "profile")
 
@@ -47,12 +47,12 @@ def _frame_index(anim, number: int) -> int:
 
 
 @click.command()
-@click.argument("stream", type=click.Path(exists=True, dir_okay=False))
-@click.option("-m", "--model", type=click.Path(exists=True, dir_okay=False), default=None,
+@click.argument("stream", type=InputPath())
+@click.option("-m", "--model", type=InputPath(), default=None,
               help="Face model scene (.wrl/.wrl.gz/.bt); default: the embedded default face.")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
               help="out.mp4 (H.264 video) or frame.png (one frame).")
-@click.option("--audio", type=click.Path(exists=True, dir_okay=False),
+@click.option("--audio", type=InputPath(),
               help="Sound file muxed into the MP4 from t = 0, padded/cut to the stream's duration.")
 @click.option("--size", type=click.IntRange(16, 4096), default=512, show_default=True,
               help="Image height and width per face, pixels (even for MP4).")
@@ -61,7 +61,7 @@ def _frame_index(anim, number: int) -> int:
               help="Video frame rate (default: the stream's).")
 @click.option("--frame", "frame_number", type=int, default=None,
               help="For a PNG: the frame number to render (default: the first).")
-@click.option("--compare", type=click.Path(exists=True, dir_okay=False), default=None,
+@click.option("--compare", type=InputPath(), default=None,
               help="A second .fap stream rendered beside STREAM (same model), each labelled.")
 @click.option("--label", "labels", multiple=True, help="Labels of the compared streams (default: file names).")
 @click.option("--overlay", is_flag=True, help="Draw the 84 feature points and the frame's FAP values.")
@@ -126,7 +126,7 @@ def render(stream: str, model: str | None, output: str, audio: str | None, size:
 
 
 @click.command()
-@click.argument("model", required=False, type=click.Path(exists=True, dir_okay=False))
+@click.argument("model", required=False, type=InputPath())
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="sheet.png")
 @click.option("--high-level", is_flag=True, help="Add visemes 1..14 and expressions 1..6.")
 @click.option("--cell", type=click.IntRange(32, 1024), default=160, show_default=True,

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import click
 
-from ..errors import ExportError
-from ._common import echo_json, json_option
+from ..errors import ExportError, ValidationError
+from ._common import InputPath, echo_json, json_option
 
 _FORMATS = ["auto", "plain", "pho", "textgrid", "espeak", "polly", "azure"]
 _ALPHABETS = ["auto", "ipa", "espeak", "sampa", "arpabet"]
@@ -51,7 +51,7 @@ def _summary(stream, timings) -> dict:
 
 
 @click.command("lipsync")
-@click.argument("timings", type=click.Path(exists=True, dir_okay=False))
+@click.argument("timings", type=InputPath())
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output .fap file.")
 @_fps_option
 @_lang_option
@@ -66,6 +66,8 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
     from ..speech import lipsync as run
 
     t = _read(timings, fmt, alphabet, tier)
+    if not t.labels:
+        raise ValidationError("no phonemes: the timing file is empty (nothing to animate)", source=timings)
     cal = _calibrated(model_path)[1] if model_path else {}
     stream = run(t, fps=fps, lang=lang, visemes=visemes, **cal)
     write_fap(stream, output)
@@ -154,8 +156,8 @@ def _fmt_share(d: dict) -> str:
 
 
 @click.command("quality")
-@click.argument("stream", type=click.Path(exists=True, dir_okay=False))
-@click.option("--timings", "timings_path", required=True, type=click.Path(exists=True, dir_okay=False),
+@click.argument("stream", type=InputPath())
+@click.option("--timings", "timings_path", required=True, type=InputPath(),
               help="The phoneme timings the stream was made from.")
 @_lang_option
 @_timing_options

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import click
 
-from ._common import echo_json, plural
+from ._common import InputPath, echo_json, plural
 
 
 @click.command()
-@click.argument("scene", required=False, type=click.Path(dir_okay=False))
-@click.option("--stream", "stream", type=click.Path(dir_okay=False), help="Also check this .fap against the model.")
+@click.argument("scene", required=False, type=InputPath())
+@click.option("--stream", "stream", type=InputPath(), help="Also check this .fap against the model.")
 @click.option("--json", "as_json", is_flag=True, help="Print the findings as a JSON list.")
 @click.option("--strict", is_flag=True, help="Exit 1 when there are warnings.")
 @click.option("--select", default=None, help="Only these codes or prefixes (comma-separated, e.g. FDP,MOT003).")

@@ -113,6 +113,10 @@ class Header:
     """The parsed header line (D14.3): version (canonical text), name, fps, number_of_frames."""
 
     def __init__(self, ctx: Context, line: str, lno: int, v20_divisor: float) -> None:
+        if line.startswith("\x1f\x8b") or "\x00" in line:  # not text: name what it is, never echo the bytes
+            what = "gzip-compressed data (decompress it first)" if line.startswith("\x1f\x8b") else \
+                "binary data (a NUL byte)"
+            raise ParseError(f"{what}, not a text .fap file (D14)", source=ctx.source, line=lno, col=1)
         toks = [(m.start() + 1, m.group()) for m in TOKEN_RE.finditer(line)]
         self.line, self.lno = line, lno
         if len(toks) < 4:
@@ -193,6 +197,16 @@ def _truncated(ctx: Context, line: str, lno: int, n: int) -> None:
              f"(lenient, D14.10)", lno, 1)
 
 
+def _refuse_binary(head: bytes, source: str) -> None:
+    """A gzip stream or a file with NUL bytes is not a text .fap: say what it is, never echo its bytes."""
+    if head.startswith(b"\x1f\x8b"):
+        raise ParseError("gzip-compressed data (decompress it first), not a text .fap file (D14)", source=source,
+                         byte_offset=0)
+    if b"\x00" in head:
+        raise ParseError("binary data (a NUL byte), not a text .fap file (D14)", source=source,
+                         byte_offset=head.index(b"\x00"))
+
+
 def _no_header(ctx: Context) -> ParseError:
     return ParseError("the file has no header line (version name frame_rate number_of_frames, D14.3)",
                       source=ctx.source, line=1, col=1, snippet="")
@@ -210,6 +224,7 @@ def parse_fap(text: str | bytes, source: str = "<string>", *, lenient: bool = Fa
     """
     _options(lenient, range_check, v20_divisor)
     if isinstance(text, (bytes, bytearray, memoryview)):
+        _refuse_binary(bytes(text[:4096]), source)
         data, codec = _prepare(bytes(text))
     else:
         if text.startswith("\ufeff"):
@@ -339,6 +354,8 @@ def iter_fap(path: str | os.PathLike | IO[bytes], chunk: int = 4096, *, lenient:
         if isinstance(f, io.TextIOBase):
             yield parse_fap(f.read(), source, lenient=lenient, range_check=range_check, v20_divisor=v20_divisor)
             return
+        if hasattr(f, "peek"):                     # a buffered file or pipe: look without consuming
+            _refuse_binary(f.peek(4096)[:4096], source)
         codec = _detect_codec(f)
         ctx = Context(source, lenient=lenient, range_check=range_check)
         header: Header | None = None
