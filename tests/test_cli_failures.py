@@ -145,3 +145,52 @@ def test_read_only_mount_when_possible(files, tmp_path):
         assert "Read-only file system" in r.stderr
     finally:
         subprocess.run(["umount", str(ro)], capture_output=True)
+
+
+# --------------------------------------------------------------------------- integer FAP values by default
+
+_STRICT_INT = re.compile(r"^-?\d+$")
+
+
+def strict_integer_values(path: Path) -> int:
+    """An integer-only .fap reader, written independently of mpeg4fa's: every value token after the frame
+    number must be an integer.  Returns the number of value tokens checked."""
+    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    n = 0
+    for i in range(1, len(lines) - 1, 2):
+        mask, values = lines[i].split(), lines[i + 1].split()
+        assert len(mask) == 68 and set(mask) <= {"0", "1"}, lines[i]
+        for tok in values:
+            assert _STRICT_INT.match(tok), (path, i + 2, tok)
+            n += 1
+    return n
+
+
+def test_lipsync_writes_integers_by_default(files, tmp_path):
+    out = tmp_path / "o.fap"
+    r = run(["lipsync", "t.txt", "-o", str(out)], files)
+    assert r.returncode == 0, r.stderr
+    assert strict_integer_values(out) > 20
+
+
+def test_lipsync_decimals_keeps_fractions(files, tmp_path):
+    out = tmp_path / "o.fap"
+    r = run(["lipsync", "t.txt", "-o", str(out), "--decimals", "exact"], files)
+    assert r.returncode == 0, r.stderr
+    assert any("." in tok for ln in out.read_text().splitlines()[2::2] for tok in ln.split())
+    r = run(["lipsync", "t.txt", "-o", str(out), "--decimals", "9"], files)
+    assert r.returncode == 2 and "--decimals" in r.stderr
+
+
+def test_say_and_demo_write_integers(files, tmp_path):
+    out = tmp_path / "s.fap"
+    r = run(["say", "Hello, bob.", "-o", str(out)], files)
+    if r.returncode != 0 and "espeak" in r.stderr:
+        from _support import optional
+
+        optional("espeak", r.stderr.strip())
+    assert r.returncode == 0, r.stderr
+    assert strict_integer_values(out) > 20
+    r = run(["demo", "-o", str(tmp_path / "demo"), "--no-video"], files)
+    assert r.returncode == 0, r.stderr
+    assert strict_integer_values(tmp_path / "demo" / "demo.fap") > 20

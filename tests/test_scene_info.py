@@ -101,6 +101,8 @@ def test_info_missing_file_exit_2(tmp_path, capsys):
 
 
 def test_info_fap_file(tmp_path, capsys):
+    import mpeg4fa.fap as fap
+
     p = tmp_path / "one.fap"
     p.write_text("2.1 demo 25 1\n" + "0 0 1" + " 0" * 65 + "\n0 512\n")
     assert main(["info", str(p), "--json"]) == 0

@@ -80,3 +80,27 @@ class InputPath(click.ParamType):
         if not os.access(path, os.R_OK):
             raise ValidationError("cannot read: Permission denied", source=path)
         return path
+
+
+def decimals_option(f):
+    """``--decimals N``: decimal places of the FAP values a generating command writes (default 0: integers,
+    as the standard's FAP values are); ``--decimals exact`` keeps the engine's float32 values."""
+    def convert(ctx, param, value):
+        if value is None or value == "exact":
+            return None if value == "exact" else 0
+        try:
+            n = int(value)
+        except ValueError:
+            raise click.BadParameter(f"{value!r} is not an integer 0..8 or 'exact'") from None
+        if not 0 <= n <= 8:
+            raise click.BadParameter(f"{n} is not in 0..8")
+        return n
+
+    return click.option("--decimals", default="0", show_default=True, callback=convert, metavar="N|exact",
+                        help="Decimal places of the written FAP values (0: integers, as the standard's FAP "
+                        "values are; 'exact': the engine's values).")(f)
+
+
+def finish_stream(stream, decimals):
+    """The stream a generating command writes and shows: rounded to ``decimals`` (None: unchanged)."""
+    return stream if decimals is None else stream.rounded(decimals)

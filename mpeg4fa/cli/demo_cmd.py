@@ -48,7 +48,7 @@ def add_life(stream, fps: float) -> None:
 @click.command()
 @click.option("-o", "--output", "out_dir", default="demo_out", show_default=True, type=click.Path(file_okay=False))
 @click.option("--text", default=TEXT, show_default=True, help="What the face says.")
-@click.option("--size", default=512, show_default=True, type=int, help="Video size in pixels.")
+@click.option("--size", default=512, show_default=True, type=click.IntRange(16, 4096), help="Video size in pixels.")
 @click.option("--no-video", is_flag=True, help="Skip the MP4 and the contact sheet.")
 @click.option("--json", "as_json", is_flag=True)
 def demo(out_dir: str, text: str, size: int, no_video: bool, as_json: bool) -> None:
@@ -86,6 +86,7 @@ def demo(out_dir: str, text: str, size: int, no_video: bool, as_json: bool) -> N
         stream = lipsync(parse_timings(FALLBACK_TIMINGS, "<demo timings>"), fps=fps, calibration=calibration)
         notes.append(f"speech: built-in phoneme timings, no sound ({exc.message})")
     add_life(stream, fps)
+    stream = stream.rounded(0)       # integer FAP values, as the standard's are (and as the file holds them)
     write_fap(stream, out / "demo.fap")
     written["fap"] = str(out / "demo.fap")
     anim = mpeg4fa.decode(model, stream)

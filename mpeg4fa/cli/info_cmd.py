@@ -18,11 +18,11 @@ def _fap_info(path: str, as_json: bool) -> None:
 
         describe = fap_mod.describe
         describe_text = fap_mod.describe_text
-        read = fap_mod.read_fap
+        chunks = fap_mod.iter_fap
     except (ImportError, AttributeError):
         raise UnsupportedError(".fap files are not supported by this build (mpeg4fa.fap.describe missing)") \
             from None
-    d = describe(read(path))
+    d = describe(chunks(path, chunk=8192))    # streamed: memory bounded by the chunk, whatever the file size
     if as_json:
         echo_json(d)
     else:

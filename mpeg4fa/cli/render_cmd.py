@@ -28,10 +28,10 @@ def _progress_bar(enabled: bool, description: str):
         yield lambda done, total: bar.update(task, completed=done, total=total)
 
 
-def _decode(stream_path: str, model):
+def _decode(stream_path: str, model, read_opts: dict | None = None):
     import mpeg4fa
 
-    st = mpeg4fa.read_fap(stream_path)
+    st = mpeg4fa.read_fap(stream_path, **(read_opts or {}))
     return st, mpeg4fa.decode(model, st, exact=False)  # the renderer needs the baked points only
 
 
@@ -48,6 +48,10 @@ def _frame_index(anim, number: int) -> int:
 
 @click.command()
 @click.argument("stream", type=InputPath())
+@click.option("--lenient", is_flag=True, help="Recoverable .fap problems become warnings (D14.10).")
+@click.option("--v20-divisor", type=click.FloatRange(min=0, min_open=True), default=1.0, show_default=True,
+              help="Divide low-level values of version-2.0 .fap files (20 reproduces VREng, D14).")
+@click.option("-q", "--quiet", is_flag=True, help="Do not print warnings.")
 @click.option("-m", "--model", type=InputPath(), default=None,
               help="Face model scene (.wrl/.wrl.gz/.bt); default: the embedded default face.")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
@@ -68,10 +72,12 @@ def _frame_index(anim, number: int) -> int:
 @click.option("--aa/--no-aa", default=None, help="Anti-aliasing (default: on for PNG, off for MP4).")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 @json_option
-def render(stream: str, model: str | None, output: str, audio: str | None, size: int, view: str,
-           fps: float | None, frame_number: int | None, compare: str | None, labels: tuple[str, ...],
-           overlay: bool, aa: bool | None, no_progress: bool, as_json: bool) -> None:
+def render(stream: str, lenient: bool, v20_divisor: float, quiet: bool, model: str | None, output: str,
+           audio: str | None, size: int, view: str, fps: float | None, frame_number: int | None,
+           compare: str | None, labels: tuple[str, ...], overlay: bool, aa: bool | None, no_progress: bool,
+           as_json: bool) -> None:
     """Render a FAP STREAM on a face model to an MP4 video or a PNG frame (headless)."""
+    read_opts = {"lenient": lenient, "v20_divisor": v20_divisor}
     out = Path(output)
     kind = out.suffix.lower()
     if kind not in (".mp4", ".png"):
@@ -88,12 +94,12 @@ def render(stream: str, model: str | None, output: str, audio: str | None, size:
 
     check_gl()
     face = mpeg4fa.load_model(model)
-    st, anim = _decode(stream, face)
+    st, anim = _decode(stream, face, read_opts)
     use_aa = (kind == ".png") if aa is None else aa
     result: dict = {"output": str(out)}
     with _progress_bar(not no_progress and kind == ".mp4", "rendering") as bar:
         if compare is not None:
-            st2, anim2 = _decode(compare, face)
+            st2, anim2 = _decode(compare, face, read_opts)
             names = list(labels) if labels else [Path(stream).name, Path(compare).name]
             if len(names) != 2:
                 raise click.BadParameter(f"{len(names)} labels for 2 streams", param_hint="--label")
@@ -113,7 +119,7 @@ def render(stream: str, model: str | None, output: str, audio: str | None, size:
         info = probe_media(out)
         result.update(width=info["width"], height=info["height"], fps=info["fps"],
                       duration=info["video_duration"], audio_duration=info["audio_duration"])
-    for w in anim.warnings:
+    for w in ([] if quiet else list(st.warnings) + list(anim.warnings)):
         click.echo(str(w), err=True)
     if as_json:
         echo_json(result)

@@ -11,7 +11,7 @@ from pathlib import Path
 import click
 
 from ..errors import ExportError, ValidationError
-from ._common import InputPath, echo_json, json_option
+from ._common import InputPath, decimals_option, echo_json, finish_stream, json_option
 
 _FORMATS = ["auto", "plain", "pho", "textgrid", "espeak", "polly", "azure"]
 _ALPHABETS = ["auto", "ipa", "espeak", "sampa", "arpabet"]
@@ -59,8 +59,9 @@ def _summary(stream, timings) -> dict:
 @click.option("-m", "--model", "model_path", default=None, type=click.Path(dir_okay=False),
               help="Calibrate the lip closure on this face model (jaw compensation, neutral lip gap).")
 @click.option("--visemes", is_flag=True, help="Also write FAP 1 viseme pairs (for viseme-table models).")
+@decimals_option
 @json_option
-def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, as_json):
+def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, decimals, as_json):
     """Phoneme timings (plain, .pho, TextGrid, espeak/Polly/Azure JSON) -> low-level FAP stream (.fap)."""
     from ..fap import write_fap
     from ..speech import lipsync as run
@@ -69,7 +70,7 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
     if not t.labels:
         raise ValidationError("no phonemes: the timing file is empty (nothing to animate)", source=timings)
     cal = _calibrated(model_path)[1] if model_path else {}
-    stream = run(t, fps=fps, lang=lang, visemes=visemes, **cal)
+    stream = finish_stream(run(t, fps=fps, lang=lang, visemes=visemes, **cal), decimals)
     write_fap(stream, output)
     info = _summary(stream, t) | {"output": output}
     if as_json:
@@ -92,8 +93,9 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
               "calibrated on it (jaw compensation, neutral lip gap).")
 @click.option("--size", type=click.IntRange(16, 4096), default=512, show_default=True,
               help="Video size in pixels (.mp4; even).")
+@decimals_option
 @json_option
-def say(text, output, voice, fps, rate, model_path, size, as_json):
+def say(text, output, voice, fps, rate, model_path, size, decimals, as_json):
     """Text -> espeak-ng speech + phoneme events -> coarticulation -> FAP stream -> talking face.
 
     Emoticons :-) :-( ;-) :-D :-O become FAP 2 expression bookmarks at their word."""
@@ -117,6 +119,7 @@ def say(text, output, voice, fps, rate, model_path, size, as_json):
     if ext == ".mp4" or model_path:
         model, cal = _calibrated(model_path)
     u = run(text, voice=voice, fps=fps, rate=rate, **cal)
+    u.stream = finish_stream(u.stream, decimals)
     written = []
     if ext in (".fap", ".wav"):
         fap_p, wav_p = out.with_suffix(".fap"), out.with_suffix(".wav")

@@ -257,3 +257,29 @@ def check_values(stream, range_check: str = "default") -> list[Diagnostic]:
                 int(fn[i]), count=int(rows.size))
     diags.extend(acc.flush())
     return diags
+
+
+#: D14 hint: a version-2.0 stream read with divisor 1 whose masked values reach at least this fraction of their
+#: documented range in at least V20_SHARE of the values looks like VREng's convention (values 20× larger).
+V20_FRACTION, V20_SHARE = 0.5, 0.01
+
+
+def v20_hint(stream, source: str, v20_divisor: float) -> Diagnostic | None:
+    """A warning naming ``--v20-divisor 20`` (D14, VREng) for a version-2.0 ``stream`` read with divisor 1
+    whose values are far larger than hand-made streams' (≥ half the documented range in ≥ 1 % of them)."""
+    if stream.version != "2.0" or v20_divisor != 1 or not stream.n_frames:
+        return None
+    m = np.asarray(stream.mask, bool).copy()
+    m[:, :2] = False
+    if not m.any():
+        return None
+    span = np.maximum(np.abs(RANGE_HI), np.abs(RANGE_LO))
+    span[:2] = 1.0
+    big = (np.abs(np.asarray(stream.values, np.float64)) >= V20_FRACTION * span) & m
+    share = big.sum() / m.sum()
+    if share < V20_SHARE:
+        return None
+    return Diagnostic(f"version-2.0 stream with large values ({100 * share:.1f} % of them at half their "
+                      f"documented range or more): VREng writes 2.0 files 20× larger; if the face looks "
+                      f"grotesque, read it with --v20-divisor 20 (v20_divisor=20, D14)", source=source, line=1,
+                      col=1, code="FAP-V20")

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 from .. import spec
@@ -10,8 +12,9 @@ from .checks import fmt_num
 from .stream import FapStream
 
 
-def describe(stream: FapStream) -> dict:
-    """A JSON-able summary of ``stream``.
+def describe(stream: FapStream | Iterable[FapStream]) -> dict:
+    """A JSON-able summary of ``stream`` — a FapStream, or the chunks of one (:func:`~mpeg4fa.fap.iter_fap`),
+    summarised one chunk at a time in memory bounded by the chunk size.
 
     Keys: ``source``, ``version``, ``name``, ``fps``, ``frames`` (number of records), ``first_frame``,
     ``last_frame`` (frame numbers, None when empty), ``duration`` (s, D6: (last frame + 1) / fps),
@@ -20,42 +23,61 @@ def describe(stream: FapStream) -> dict:
     masked), ``min``, ``max``), ``fap1_frames``, ``fap2_frames``, ``visemes_used`` / ``expressions_used``
     (numbers selected with a select field ≠ 0, with their labels/names), ``warnings`` (strings).
     """
-    T = stream.n_frames
-    mask = np.asarray(stream.mask, bool)
-    vals = np.asarray(stream.values, np.float64)
-    fn = np.asarray(stream.frame_numbers, np.int64)
+    chunks = [stream] if isinstance(stream, FapStream) else stream
+    T = 0
+    first = last = None
+    count = np.zeros(68, np.int64)
+    vmin = np.full(68, np.inf)
+    vmax = np.full(68, -np.inf)
+    fap1 = fap2 = 0
+    vis_used: set[int] = set()
+    exp_used: set[int] = set()
+    warnings: list[str] = []
+    head: FapStream | None = None
+    for c in chunks:
+        head = head or c
+        warnings.extend(str(d) for d in c.warnings)
+        if not c.n_frames:
+            continue
+        mask = np.asarray(c.mask, bool)
+        vals = np.asarray(c.values, np.float64)
+        fn = np.asarray(c.frame_numbers, np.int64)
+        T += c.n_frames
+        first = int(fn[0]) if first is None else first
+        last = int(fn[-1])
+        count += mask.sum(axis=0)
+        vmin = np.minimum(vmin, np.where(mask, vals, np.inf).min(axis=0))
+        vmax = np.maximum(vmax, np.where(mask, vals, -np.inf).max(axis=0))
+        fap1 += int(mask[:, 0].sum())
+        fap2 += int(mask[:, 1].sum())
+        vis_used.update(int(x) for x in np.unique(np.asarray(c.viseme)[mask[:, 0]][:, :2]) if x)
+        exp_used.update(int(x) for x in np.unique(np.asarray(c.expression)[mask[:, 1]][:, [0, 2]]) if x)
+    if head is None:
+        raise ValueError("describe() needs a stream or at least one chunk")
     groups = {g.number: g.name for g in spec.fap_groups()}
     active = []
-    for c in np.flatnonzero(mask[:, 2:].any(axis=0)) + 2:
-        sel = mask[:, c]
-        v = vals[sel, c]
-        f = spec.fap(int(c) + 1)
+    for col in np.flatnonzero(count[2:]) + 2:
+        f = spec.fap(int(col) + 1)
         active.append({
             "fap": f.id, "name": f.name, "units": f.units, "group": f.group, "group_name": groups[f.group],
-            "frames": int(sel.sum()), "min": float(v.min()), "max": float(v.max()),
+            "frames": int(count[col]), "min": float(vmin[col]), "max": float(vmax[col]),
         })
-    vis_sel = mask[:, 0]
-    exp_sel = mask[:, 1]
-    vis = np.asarray(stream.viseme)[vis_sel][:, :2]
-    exp = np.asarray(stream.expression)[exp_sel][:, [0, 2]]
-    visemes_used = sorted({int(x) for x in vis.ravel() if x})
-    expressions_used = sorted({int(x) for x in exp.ravel() if x})
     return {
-        "source": stream.source,
-        "version": stream.version,
-        "name": stream.name,
-        "fps": float(stream.fps),
+        "source": head.source,
+        "version": head.version,
+        "name": head.name,
+        "fps": float(head.fps),
         "frames": T,
-        "first_frame": int(fn[0]) if T else None,
-        "last_frame": int(fn[-1]) if T else None,
-        "duration": stream.duration,
-        "gaps": int((fn[-1] - fn[0] + 1) - T) if T else 0,
+        "first_frame": first,
+        "last_frame": last,
+        "duration": float((last + 1) / head.fps) if T else 0.0,
+        "gaps": int((last - first + 1) - T) if T else 0,
         "active_faps": active,
-        "fap1_frames": int(vis_sel.sum()),
-        "fap2_frames": int(exp_sel.sum()),
-        "visemes_used": [{"number": n, "label": spec.viseme(n).label} for n in visemes_used],
-        "expressions_used": [{"number": n, "name": spec.expression(n).name} for n in expressions_used],
-        "warnings": [str(d) for d in stream.warnings],
+        "fap1_frames": fap1,
+        "fap2_frames": fap2,
+        "visemes_used": [{"number": n, "label": spec.viseme(n).label} for n in sorted(vis_used)],
+        "expressions_used": [{"number": n, "name": spec.expression(n).name} for n in sorted(exp_used)],
+        "warnings": warnings,
     }
 
 

@@ -244,6 +244,9 @@ def parse_fap(text: str | bytes, source: str = "<string>", *, lenient: bool = Fa
         _truncated(ctx, _line(b, lnos.size - 1, ends, codec), int(lnos[-1]), n)
     s = _stream(header, chunks or [Chunk.empty(0)], ctx)
     s.warnings = _finish_warnings(ctx, header, s.n_frames)
+    hint = C.v20_hint(s, source, v20_divisor)
+    if hint is not None:
+        s.warnings.insert(0, hint)
     return s
 
 
@@ -394,6 +397,10 @@ def iter_fap(path: str | os.PathLike | IO[bytes], chunk: int = 4096, *, lenient:
                 n_records += c.frames.size
                 st = _stream(header, [c], ctx)
                 st.warnings = _chunk_warnings(ctx)
+                if n_records == c.frames.size:         # the first chunk: the D14 VREng hint, once
+                    hint = C.v20_hint(st, source, v20_divisor)
+                    if hint is not None:
+                        st.warnings.insert(0, hint)
                 if pending is not None:
                     yield pending
                 pending = st

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -84,6 +85,20 @@ class FapStream:
         return cls(fps=first.fps, frame_numbers=cat("frame_numbers"), mask=cat("mask"), values=cat("values"),
                    viseme=cat("viseme"), expression=cat("expression"), name=first.name, version=first.version,
                    source=first.source, record_lines=lines, warnings=[w for p in parts for w in p.warnings])
+
+    def rounded(self, decimals: int = 0) -> FapStream:
+        """A copy with the low-level values rounded to ``decimals`` places (0: integers, as the standard's FAP
+        values are and as Xface, Greta and the visage tools read them).  Generators (lipsync, say, prosody,
+        demo) write their streams rounded; ``decimals=None`` on their commands keeps the exact floats."""
+        if not isinstance(decimals, int) or isinstance(decimals, bool) or not 0 <= decimals <= 8:
+            from ..errors import ValidationError
+
+            raise ValidationError(f"decimals must be an integer 0..8, not {decimals!r}")
+        out = copy.copy(self)
+        out.values = np.round(np.asarray(self.values, np.float64), decimals).astype(np.float32)
+        out.values[~np.asarray(self.mask, bool)] = 0
+        out.warnings = list(self.warnings)
+        return out
 
     def set_fap(self, fap_id: int, values: np.ndarray | float, frames: slice | np.ndarray = slice(None)) -> None:
         """Set low-level FAP ``fap_id`` (3..68) and its mask bit on ``frames``."""
