@@ -49,7 +49,6 @@ class _CoordPlan:
         ct = model.targets[c]
         self.n_t = n_t = len(ct)
         neutral = model.coords[c].neutral
-        n = neutral.shape[0]
         self.neutral = neutral
         if n_t:
             ext = beyond == "extrapolate"

@@ -135,7 +135,7 @@ def author_file(path: Any, points_file: Any, **kw: Any) -> Scene:
     suffix = "".join(p.suffixes[-2:]).lower()
     if p.suffix.lower() in (".wrl", ".bt") or suffix == ".wrl.gz":
         from .. import scene as _scene
-        from .simplify import _graph_ifs, _triangles
+        from .simplify import _triangles
 
         sc = _scene.load(p)
         ifs = [n for n in sc.find("IndexedFaceSet") if n.get("coord") is not None]

@@ -215,7 +215,7 @@ def make_lid(side: int, upper: bool, n_phi: int = 41) -> Lid:
     for off in LID_ROWS:
         rows.append((r_in, off + np.radians(0.9)))
     nv = len(rows)
-    P, TH, R, PH = [], [], [], []
+    TH, R, PH = [], [], []
     for j in range(n_phi):
         for r, off in rows:
             th = m0[j] + sgn * off

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..errors import Diagnostic, LimitError, ParseError, UnsupportedError, ValidationError
 from . import nodespec
-from .lexer import WORD, Lexer, describe, short
+from .lexer import WORD, Lexer, short
 from .nodes import Node, Route, Scene, SFImage, SourcePos
 from .nodespec import ARITY, FACE_NDTS, FIELD_ALIASES, FIELD_TYPES, FieldSpec
 

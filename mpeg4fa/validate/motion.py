@@ -126,7 +126,7 @@ def _check_direction(f, sign, amp, unit, delta, probe, col, pos) -> None:
         if not lo <= ratio <= hi:
             col.add("MOT002", f"FAP {f.id} ({f.name}) = {sign * amp:g} {f.units} moves feature point {label} by "
                     f"{along:.4g}, {ratio:.2f} × the expected P × {f.units} = {expected:.4g}", pos,
-                    hint=f"displacements are per FAP unit; the FAPU scales them (D3, table_units)")
+                    hint="displacements are per FAP unit; the FAPU scales them (D3, table_units)")
 
 
 def _check_faces(f, sign, amp, pts, delta, probe, col, pos) -> None:
