@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 SOURCES := $(shell find mpeg4fa models facedefs conformance/cases -type f \( -name "*.py" -o -name "*.csv" -o -name "*.toml" -o -name "*.wrl" -o -name "*.gz" -o -name "*.json" -o -name "*.c" -o -name "*.npz" -o -name "*.fap" -o -name "*.bt" -o -name "*.md" \) 2>/dev/null) pyproject.toml setup.py
 DEMO_OUT ?= demo_out
 
-.PHONY: install test demo bench model conformance-regen fuzz readme clean
+.PHONY: install test demo bench model conformance-regen fuzz docs clean
 
 install: $(STAMP)
 
@@ -44,8 +44,9 @@ fuzz: $(STAMP)
 conformance-regen: $(STAMP)
 	$(PY) conformance/regen.py
 
-readme:
-	$(PYTHON) docs/assemble_readme.py
+# the documentation site (mkdocs + material, from docs/; the test suite builds it too)
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
 clean:
-	rm -rf $(VENV) build *.egg-info $(DEMO_OUT)
+	rm -rf $(VENV) build *.egg-info $(DEMO_OUT) site

@@ -1,0 +1,32 @@
+site_name: mpeg4fa
+site_description: MPEG-4 facial animation — face scenes, FAP streams, FaceDefTables decoding, lip sync, export and rendering
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - tables
+  - admonition
+  - toc:
+      permalink: true
+nav:
+  - Home: index.md
+  - Scenes: scene.md
+  - FAP streams: fap.md
+  - Decoder: decoder.md
+  - Export: export.md
+  - Default model: model.md
+  - Rendering: render.md
+  - Validation: validate.md
+  - Speech: speech.md
+  - Importers: importers.md
+  - Conformance: conformance.md
+  - Performance: performance.md
+  - Testing: testing.md
+exclude_docs: |
+  README.head.md
+  assemble_readme.py
