@@ -29,6 +29,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "lipsync": ("mpeg4fa.cli.speech_cmd", "lipsync", "Phoneme timings -> low-level FAP stream."),
     "say": ("mpeg4fa.cli.speech_cmd", "say", "Text -> speech + talking face video."),
     "quality": ("mpeg4fa.cli.speech_cmd", "quality", "Lip-sync quality measures of a FAP stream."),
+    "prosody": ("mpeg4fa.cli.prosody_cmd", "prosody", "Visual prosody: head nods, brows, blinks from speech."),
     "import": ("mpeg4fa.cli.import_cmd", "import_", "Import CANDIDE-3, Xface or OBJ+landmark face models."),
     "conformance": ("mpeg4fa.cli.conformance_cmd", "conformance", "Run the conformance suite."),
     "demo": ("mpeg4fa.cli.demo_cmd", "demo", "Run the whole pipeline on the default model."),

@@ -1,6 +1,7 @@
 """``mpeg4fa demo``: the whole pipeline on the embedded default face model, with input the project makes.
 
-text --espeak-ng--> audio + phoneme events --coarticulation--> FAP stream (+ blinks, a nod)
+text --espeak-ng--> audio + phoneme events --coarticulation--> FAP stream (+ visual prosody: nods,
+     brows, blinks, gaze; --prosody)
      --decode (default model)--> NPZ, GLB, USD --render--> PNG frame, MP4 with sound, FAP contact sheet.
 Without libespeak-ng the phoneme timings built in below are used and the video has no sound.
 """
@@ -14,6 +15,7 @@ import click
 import numpy as np
 
 from ._common import echo_json
+from .prosody_cmd import personality, prosody_option
 
 TEXT = "Hello! Welcome to mpeg4fa, the open MPEG-4 face :-)"
 #: fallback phoneme timings (plain "phoneme start end" seconds, SAMPA-like labels) for "Hello, welcome."
@@ -34,30 +36,23 @@ _ 1.10 1.40
 """
 
 
-def add_life(stream, fps: float) -> None:
-    """Add two blinks (FAPs 19-22) and a small nod (FAP 48) to a lipsync stream, in place."""
-    t = stream.times
-    blink = np.zeros_like(t)
-    for centre in (0.35 * t[-1], 0.8 * t[-1]):
-        blink = np.maximum(blink, np.clip(1 - np.abs(t - centre) / 0.08, 0, 1))
-    for fap, amp in ((19, 1024), (20, 1024), (21, 200), (22, 200)):
-        stream.set_fap(fap, (blink * amp).astype(np.float32))
-    stream.set_fap(48, (6000 * np.sin(2 * np.pi * t / max(t[-1], 1e-6)) ** 2).astype(np.float32))
-
-
 @click.command()
 @click.option("-o", "--output", "out_dir", default="demo_out", show_default=True, type=click.Path(file_okay=False))
 @click.option("--text", default=TEXT, show_default=True, help="What the face says.")
 @click.option("--size", default=512, show_default=True, type=int, help="Video size in pixels.")
 @click.option("--no-video", is_flag=True, help="Skip the MP4 and the contact sheet.")
+@prosody_option("on")
 @click.option("--json", "as_json", is_flag=True)
-def demo(out_dir: str, text: str, size: int, no_video: bool, as_json: bool) -> None:
+def demo(out_dir: str, text: str, size: int, no_video: bool, prosody: str, prosody_seed: int | None,
+         as_json: bool) -> None:
     """Run the whole pipeline on the default face model and print where the outputs are."""
     import mpeg4fa
     from ..errors import MissingDependencyError
     from ..export import write as export
     from ..fap import write_fap
+    from ..prosody import apply_prosody, from_timings, utterance_prosody
 
+    pers = personality(prosody)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, str] = {}
@@ -74,6 +69,7 @@ def demo(out_dir: str, text: str, size: int, no_video: bool, as_json: bool) -> N
 
         utt = say(text, fps=fps, calibration=calibration)
         stream = utt.stream
+        events = (lambda: utterance_prosody(utt))
         from ..speech.espeak import write_wav
 
         audio = out / "demo.wav"
@@ -83,9 +79,14 @@ def demo(out_dir: str, text: str, size: int, no_video: bool, as_json: bool) -> N
     except MissingDependencyError as exc:
         from ..speech import lipsync, parse_timings
 
-        stream = lipsync(parse_timings(FALLBACK_TIMINGS, "<demo timings>"), fps=fps, calibration=calibration)
+        timings = parse_timings(FALLBACK_TIMINGS, "<demo timings>")
+        stream = lipsync(timings, fps=fps, calibration=calibration)
+        events = (lambda: from_timings(timings))
         notes.append(f"speech: built-in phoneme timings, no sound ({exc.message})")
-    add_life(stream, fps)
+    if pers is not None:
+        plan = apply_prosody(stream, events(), pers, prosody_seed)
+        notes.append(f"prosody: {sum(m.kind != 'initial' for m in plan.movements)} head movements on "
+                     f"{len(plan.primitives)} accents, {len(plan.blinks)} blinks ({pers.source})")
     write_fap(stream, out / "demo.fap")
     written["fap"] = str(out / "demo.fap")
     anim = mpeg4fa.decode(model, stream)

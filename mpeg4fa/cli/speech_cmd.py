@@ -11,6 +11,7 @@ from pathlib import Path
 import click
 
 from ._common import echo_json, json_option
+from .prosody_cmd import personality, prosody_option
 
 _FORMATS = ["auto", "plain", "pho", "textgrid", "espeak", "polly", "azure"]
 _ALPHABETS = ["auto", "ipa", "espeak", "sampa", "arpabet"]
@@ -58,15 +59,21 @@ def _summary(stream, timings) -> dict:
 @click.option("-m", "--model", "model_path", default=None, type=click.Path(dir_okay=False),
               help="Calibrate the lip closure on this face model (jaw compensation, neutral lip gap).")
 @click.option("--visemes", is_flag=True, help="Also write FAP 1 viseme pairs (for viseme-table models).")
+@prosody_option("off")
 @json_option
-def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, as_json):
+def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, prosody, prosody_seed, as_json):
     """Phoneme timings (plain, .pho, TextGrid, espeak/Polly/Azure JSON) -> low-level FAP stream (.fap)."""
     from ..fap import write_fap
     from ..speech import lipsync as run
 
+    pers = personality(prosody)
     t = _read(timings, fmt, alphabet, tier)
     cal = _calibrated(model_path)[1] if model_path else {}
     stream = run(t, fps=fps, lang=lang, visemes=visemes, **cal)
+    if pers is not None:
+        from ..prosody import apply_prosody, from_timings
+
+        apply_prosody(stream, from_timings(t, lang=lang), pers, prosody_seed)
     write_fap(stream, output)
     info = _summary(stream, t) | {"output": output}
     if as_json:
@@ -88,8 +95,9 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
               help="Face model for .mp4 (default: the embedded default model); the lip closure is "
               "calibrated on it (jaw compensation, neutral lip gap).")
 @click.option("--size", type=int, default=512, show_default=True, help="Video size in pixels (.mp4).")
+@prosody_option("on")
 @json_option
-def say(text, output, voice, fps, rate, model_path, size, as_json):
+def say(text, output, voice, fps, rate, model_path, size, prosody, prosody_seed, as_json):
     """Text -> espeak-ng speech + phoneme events -> coarticulation -> FAP stream -> talking face.
 
     Emoticons :-) :-( ;-) :-D :-O become FAP 2 expression bookmarks at their word."""
@@ -102,10 +110,15 @@ def say(text, output, voice, fps, rate, model_path, size, as_json):
     if ext not in (".mp4", ".fap", ".wav"):
         raise click.BadParameter(f"output must end in .mp4, .fap or .wav, not {ext or 'nothing'!r}",
                                  param_hint="-o/--output")
+    pers = personality(prosody)
     model, cal = None, {}
     if ext == ".mp4" or model_path:
         model, cal = _calibrated(model_path)
     u = run(text, voice=voice, fps=fps, rate=rate, **cal)
+    if pers is not None:
+        from ..prosody import apply_prosody, utterance_prosody
+
+        apply_prosody(u.stream, utterance_prosody(u, voice), pers, prosody_seed)
     written = []
     if ext in (".fap", ".wav"):
         fap_p, wav_p = out.with_suffix(".fap"), out.with_suffix(".wav")
