@@ -165,13 +165,16 @@ def _plan_head(p: Prosody, pers: Personality, rng: np.random.Generator, out: Pla
     marks = sorted([e.time for e in p.events if e.type in ("accent", "boundary")])
     prev = None
     for k, e in enumerate(p.of_type("accent")):
-        # a Markov chain whose stationary distribution is `probs`: keep the last primitive with
-        # probability `repeat`, else draw afresh
+        # keep the last primitive with probability `repeat`, else draw afresh with the shares leaning towards
+        # the primitives still short of their probability so far (self-correcting: the long-run shares are
+        # `probs` within a few points even over a few dozen accents)
         if prev is not None and rng.random() < A["repeat"]:
             kind = prev
         else:
-            kind = PRIMITIVES[int(rng.choice(4, p=probs))]
-        prev = kind
+            n = len(out.primitives)
+            counts = np.array([out.primitives.count(x) for x in PRIMITIVES], float)
+            w = np.maximum(probs * (n + 1) - counts, 0.0) + 0.25 * probs
+            kind = PRIMITIVES[int(rng.choice(4, p=w / w.sum()))]
         out.primitives.append(kind)
         axis = AXES[int(rng.choice(4, p=axp))]
         nph = int(rng.choice(spans, p=sw))
@@ -183,12 +186,13 @@ def _plan_head(p: Prosody, pers: Personality, rng: np.random.Generator, out: Pla
         ratio = pers["overshoot"]["ratio"].sample(rng)
         drift = pers["swing"]["drift_s"].sample(rng)
         abrupt = rng.random() < pers["swing"]["abrupt_return"]
+        prev = kind
         if kind == "none":
             continue
         if p.phones and 0 <= e.phone < len(p.phones):
             span = _span(p, e.phone, nph, int(A["lead_phones"]))
             if span is None:
-                out.primitives[-1] = "none"
+                out.primitives[-1] = prev = "none"
                 continue
             t0, t1, count = p.phones[span[0]][1], p.phones[span[1]][2], span[1] - span[0] + 1
         else:

@@ -91,7 +91,8 @@ class Personality:
 
 
 def _locate(text: str, table: str, key: str, sub: str | None = None) -> tuple[int | None, int | None]:
-    """(line, col) of the value of ``key`` in ``[table]`` (``sub``: a key of its inline table)."""
+    """(line, col) of the value of ``key`` in ``[table]`` (``sub``: a key of its inline table; ``"="``: the
+    key itself)."""
     cur = ""
     for ln, line in enumerate(text.splitlines(), 1):
         m = re.match(r"\s*\[\s*([A-Za-z0-9_.-]+)\s*\]", line)
@@ -100,6 +101,8 @@ def _locate(text: str, table: str, key: str, sub: str | None = None) -> tuple[in
             continue
         m = re.match(r"\s*[\"']?%s[\"']?\s*=\s*" % re.escape(key), line)
         if m and cur == table:
+            if sub == "=":
+                return ln, len(line) - len(line.lstrip()) + 1
             if sub:
                 m2 = re.search(r"[{,]\s*%s\s*=\s*" % re.escape(sub), line[m.end():])
                 return ln, m.end() + (m2.end() if m2 else 0) + 1
@@ -208,7 +211,7 @@ def parse_personality(text: str, source: str = "<personality>", base: dict[str, 
             for kk, vv in v.items():
                 kind = SCHEMA[k].get(kk)
                 if kind is None:
-                    fail(f"unknown key {kk!r} in [{k}] (expected one of {', '.join(SCHEMA[k])})", k, kk)
+                    fail(f"unknown key {kk!r} in [{k}] (expected one of {', '.join(SCHEMA[k])})", k, kk, "=")
                 val, err, sub = _check_value(kind, vv, f"{k}.{kk}")
                 if err:
                     fail(err, k, kk, sub)
