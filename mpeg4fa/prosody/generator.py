@@ -21,6 +21,7 @@ generators of one ``numpy.random.SeedSequence``, so tuning the blinks does not c
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 
@@ -164,6 +165,7 @@ def _plan_head(p: Prosody, pers: Personality, rng: np.random.Generator, out: Pla
     sw /= sw.sum()
     marks = sorted([e.time for e in p.events if e.type in ("accent", "boundary")])
     prev = None
+    counts = np.zeros(4)
     for k, e in enumerate(p.of_type("accent")):
         # keep the last primitive with probability `repeat`, else draw afresh with the shares leaning towards
         # the primitives still short of their probability so far (self-correcting: the long-run shares are
@@ -172,10 +174,10 @@ def _plan_head(p: Prosody, pers: Personality, rng: np.random.Generator, out: Pla
             kind = prev
         else:
             n = len(out.primitives)
-            counts = np.array([out.primitives.count(x) for x in PRIMITIVES], float)
             w = np.maximum(probs * (n + 1) - counts, 0.0) + 0.25 * probs
             kind = PRIMITIVES[int(rng.choice(4, p=w / w.sum()))]
         out.primitives.append(kind)
+        counts[PRIMITIVES.index(kind)] += 1
         axis = AXES[int(rng.choice(4, p=axp))]
         nph = int(rng.choice(spans, p=sw))
         amp_x = AM["x"].sample(rng)
@@ -192,6 +194,8 @@ def _plan_head(p: Prosody, pers: Personality, rng: np.random.Generator, out: Pla
         if p.phones and 0 <= e.phone < len(p.phones):
             span = _span(p, e.phone, nph, int(A["lead_phones"]))
             if span is None:
+                counts[PRIMITIVES.index(kind)] -= 1
+                counts[3] += 1
                 out.primitives[-1] = prev = "none"
                 continue
             t0, t1, count = p.phones[span[0]][1], p.phones[span[1]][2], span[1] - span[0] + 1
@@ -210,9 +214,9 @@ def _plan_head(p: Prosody, pers: Personality, rng: np.random.Generator, out: Pla
         mv = Movement(kind, axis, t0, t1, amp * scale, count, k, ratio=ratio, main=pers["overshoot"]["main"],
                       yaw_sign=side)
         if kind == "swing":
-            nxt = [t for t in marks if t > t1 + 0.05]
-            if abrupt and nxt:
-                mv.ret, mv.ret_s = nxt[0], pers["swing"]["return_s"]
+            j = bisect.bisect_right(marks, t1 + 0.05)
+            if abrupt and j < len(marks):
+                mv.ret, mv.ret_s = marks[j], pers["swing"]["return_s"]
             else:
                 mv.ret, mv.ret_s = t1, drift
         out.movements.append(mv)
@@ -352,7 +356,9 @@ def render(pl: Plan, times: np.ndarray) -> np.ndarray:
     I = pers["idle"]
     sp = np.zeros(t.size)
     for s, e in pl.speech:
-        sp = np.maximum(sp, np.minimum(_smooth((t - s + 0.3) / 0.3), _smooth((e + 0.3 - t) / 0.3)))
+        i0, i1 = np.searchsorted(t, [s - 0.3, e + 0.3])
+        tt = t[i0:i1]
+        sp[i0:i1] = np.maximum(sp[i0:i1], np.minimum(_smooth((tt - s + 0.3) / 0.3), _smooth((e + 0.3 - tt) / 0.3)))
     scale = I["head"] * (1 - sp * (1 - I["speech_scale"]))
     per = np.array(I["periods_s"])
     for ax, w in ((0, 1.0), (1, 0.8), (2, 0.4)):
@@ -365,8 +371,10 @@ def render(pl: Plan, times: np.ndarray) -> np.ndarray:
     B = pers["brows"]
     brow = np.zeros(t.size)
     for s, pk, hold, a in pl.brows:
-        env = np.minimum(_smooth((t - s) / max(pk - s, 1e-6)), 1 - _smooth((t - hold) / B["fall_s"]))
-        brow = np.maximum(brow, a * env)
+        i0, i1 = np.searchsorted(t, [s, hold + B["fall_s"]])
+        tt = t[i0:i1]
+        env = np.minimum(_smooth((tt - s) / max(pk - s, 1e-6)), 1 - _smooth((tt - hold) / max(B["fall_s"], 1e-6)))
+        brow[i0:i1] = np.maximum(brow[i0:i1], a * env)
     for faps, share in (((31, 32), B["inner"]), ((33, 34), B["middle"]), ((35, 36), B["outer"]),
                         ((37, 38), B["squeeze"])):
         for f in faps:
@@ -377,17 +385,21 @@ def render(pl: Plan, times: np.ndarray) -> np.ndarray:
     for s, c, h, o in pl.blinks:
         i0, i1 = np.searchsorted(t, [s, s + c + h + o])
         tt = t[i0:i1]
-        lid[i0:i1] = np.maximum(lid[i0:i1], np.minimum(_smooth((tt - s) / c), 1 - _smooth((tt - s - c - h) / o)))
+        lid[i0:i1] = np.maximum(lid[i0:i1], np.minimum(_smooth((tt - s) / max(c, 1e-6)), 1 - _smooth((tt - s - c - h) / max(o, 1e-6))))
     out[:, 18] = out[:, 19] = K["close_top"] * lid
     out[:, 20] = out[:, 21] = K["close_bottom"] * lid
     # gaze: hold each fixation, move over move_s
     G = pers["gaze"]
     yaw, pitch = np.zeros(t.size), np.zeros(t.size)
     cy = cp = 0.0
+    mv = max(G["move_s"], 1e-6)
     for ts, y, p in pl.saccades:
-        w = _smooth((t - ts) / G["move_s"])
-        yaw = yaw + (y - cy) * w
-        pitch = pitch + (p - cp) * w
+        i0, i1 = np.searchsorted(t, [ts, ts + mv])
+        w = _smooth((t[i0:i1] - ts) / mv)
+        yaw[i0:i1] += (y - cy) * w
+        pitch[i0:i1] += (p - cp) * w
+        yaw[i1:] += y - cy
+        pitch[i1:] += p - cp
         cy, cp = y, p
     out[:, 22] = out[:, 23] = yaw * AU_PER_DEG
     out[:, 24] = out[:, 25] = pitch * AU_PER_DEG

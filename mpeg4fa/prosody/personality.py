@@ -263,14 +263,18 @@ def _shipped(name: str) -> tuple[str, str]:
 
 
 @functools.lru_cache(maxsize=1)
+def _default() -> Personality:
+    return parse_personality(*_shipped("default"))
+
+
 def _default_raw() -> dict[str, Any]:
-    return parse_personality(*_shipped("default")).data
+    return _default().data
 
 
 def load_personality(what: str | Path | None = None) -> Personality:
     """``None``/``"default"``: the shipped default; a shipped name; else a path to a TOML file."""
     if what is None or str(what) in ("default", "on"):
-        return parse_personality(*_shipped("default"))
+        return _default()
     p = Path(what)
     if not p.suffix and str(what) in personality_names():
         text, src = _shipped(str(what))
