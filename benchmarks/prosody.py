@@ -143,10 +143,11 @@ def figure(path: str) -> None:
     ax.fill_between(t, 0, dense.values[:, 18] / 1024 * 3, color="0.6", alpha=0.35, label="blink (FAP 19, scaled)")
     sym = {"nod": "∧", "overshoot": "∼", "swing": "/", "initial": "init"}
     for m in pl.movements:
-        y = max(dense.values[(t >= m.start) & (t <= m.end), 47].max() / AU_PER_DEG, 0) + 0.4
+        y = min(max(dense.values[(t >= m.start) & (t <= m.end), 47].max() / AU_PER_DEG, 0) + 0.4, 5.6)
         ax.text(0.5 * (m.start + m.end), y, sym[m.kind] + ("" if m.axis == "x" else f" {m.axis}"),
                 ha="center", fontsize=11, color="tab:red")
     ax.axhline(0, color="0.7", lw=0.6)
+    ax.set_ylim(-3.2, 6.4)
     ax.set_ylabel("degrees")
     ax.legend(loc="lower left", fontsize=8, ncol=4)
     ax.set_title(f'mpeg4fa visual prosody: "{text}" (espeak-ng, default personality)', fontsize=10)
