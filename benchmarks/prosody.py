@@ -59,8 +59,8 @@ def statistics(n_sentences: int, seed: int = 22) -> dict:
     rng = random.Random(seed)
     prims: list[str] = []
     spans: list[int] = []
-    onsets = inits = blinks = 0
-    minutes = 0.0
+    onsets = inits = blinks = planned = sp_blinks = 0
+    minutes = sp_minutes = 0.0
     head_max = 0.0
     closed = closures = 0
     axes: list[str] = []
@@ -84,6 +84,9 @@ def statistics(n_sentences: int, seed: int = 22) -> dict:
         lid = st.values[:, 18]
         blinks += int(((lid[1:] >= 600) & (lid[:-1] < 600)).sum())
         minutes += st.duration / 60
+        planned += len(pl.blinks)
+        sp_minutes += sum(e - s for s, e in pl.speech) / 60
+        sp_blinks += sum(any(s <= b[0] + b[1] / 2 < e for s, e in pl.speech) for b in pl.blinks)
         head_max = max(head_max, float(np.abs(st.values[:, 47:50]).max()))
         q = lipsync_quality(st, u.speech.timings)["bilabial"]
         closed += q["ok"]
@@ -92,6 +95,8 @@ def statistics(n_sentences: int, seed: int = 22) -> dict:
     return {"sentences": made, "accents": n, "shares": {k: prims.count(k) / n for k in
                                                        ("nod", "overshoot", "swing", "none")},
             "spans": spans, "initial": inits / max(onsets, 1), "onsets": onsets, "blink_rate": blinks / minutes,
+            "planned_rate": planned / minutes, "speech_rate": sp_blinks / sp_minutes,
+            "rest_rate": (planned - sp_blinks) / max(minutes - sp_minutes, 1e-9), "speech_share": sp_minutes / minutes,
             "head_max_au": head_max, "closures": (closed, closures), "minutes": minutes,
             "axes": {a: axes.count(a) / len(axes) for a in ("x", "y", "z", "xy")}}
 
@@ -197,8 +202,10 @@ def main() -> None:
     print(f"  initial movement   {100 * s['initial']:.1f} % of {s['onsets']} onsets after a pause   goal ≥ 70 "
           f"{'ok' if s['initial'] >= 0.7 else 'MISS'}")
     lo, hi = pers["blink"]["range_per_min"]
-    print(f"  blink rate         {s['blink_rate']:.1f}/min   goal {lo:g}–{hi:g} (configured 26 in speech) "
+    print(f"  blink rate         {s['blink_rate']:.1f}/min seen in the 25 fps streams   goal {lo:g}–{hi:g} (configured 26 in speech) "
           f"{'ok' if lo <= s['blink_rate'] <= hi else 'MISS'}")
+    print(f"    planned {s['planned_rate']:.1f}/min: {s['speech_rate']:.1f}/min in speech "
+          f"({100 * s['speech_share']:.0f} % of the time), {s['rest_rate']:.1f}/min in the pauses")
     print(f"  axes               " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in s["axes"].items()))
     print(f"  largest head FAP   {s['head_max_au']:.0f} AU = {s['head_max_au'] / AU_PER_DEG:.2f}°   goal ≤ 316200 AU, "
           f"≤ {pers['limits']['head']:g}°")

@@ -16,13 +16,15 @@ primitive's span and amplitude A (degrees) on its axis (x pitch / y yaw / z roll
 
 All profiles are C¹.  Nods span 2–4 phones from ``lead_phones`` before the accented vowel (House, Beskow,
 Granström: nods begin slightly before the accented syllable).  Subsystems draw from independent child
-generators of one ``numpy.random.SeedSequence``, so tuning the blinks does not change the nods.
+generators of one ``numpy.random.SeedSequence`` of (seed, a digest of the events): tuning the blinks does not
+change the nods, the same input and seed give the same stream, and two utterances get different draws.
 """
 
 from __future__ import annotations
 
 import bisect
 import math
+import zlib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -137,11 +139,22 @@ def _span(p: Prosody, phone: int, k: int, lead: int) -> tuple[int, int] | None:
     return (a, b) if b - a + 1 >= min(2, k) else None
 
 
+def content_key(p: Prosody) -> int:
+    """A 32-bit digest of the events, phones and words (ms resolution) that seeds the plan with the seed."""
+    parts = [f"{p.duration:.3f}"]
+    parts += [f"{e.type[0]}{e.time:.3f},{float(e.end):.3f},{e.strength:.2f}{e.kind[:2]}" for e in p.events]
+    parts += [f"{lab}{s:.3f}{st}" for lab, s, _, st in p.phones]
+    parts += [f"{w:.3f}" for w in p.words]
+    return zlib.crc32(";".join(parts).encode("utf-8"))
+
+
 def plan(prosody: Prosody, personality: Personality | str | None = None, seed: int | None = None) -> Plan:
     """Draw the movements of ``prosody`` for ``personality`` (default: the shipped Table 2 speaker) with
     ``seed`` (default: the personality's ``seed``)."""
     pers = personality if isinstance(personality, Personality) else load_personality(personality)
-    ss = np.random.SeedSequence(int(pers.seed if seed is None else seed) & 0xFFFFFFFFFFFFFFFF)
+    # the seed and the content: the same input gives the same plan, two utterances different draws
+    ss = np.random.SeedSequence([int(pers.seed if seed is None else seed) & 0xFFFFFFFFFFFFFFFF,
+                                 content_key(prosody)])
     r_head, r_init, r_brow, r_blink, r_gaze, r_idle = (np.random.default_rng(s) for s in ss.spawn(6))
     out = Plan(pers, float(prosody.duration), speech=speech_intervals(prosody))
     _plan_head(prosody, pers, r_head, out)
@@ -330,6 +343,19 @@ def _profile(m: Movement, t: np.ndarray) -> np.ndarray:
     return np.minimum(rise, back) * m.amplitude
 
 
+def soft_limit(x: np.ndarray, lim: float) -> np.ndarray:
+    """x unchanged up to 0.7·lim in magnitude, then saturating smoothly (tanh, C¹) towards ±lim."""
+    k = 0.7 * lim
+    a = np.abs(x)
+    over = a > k
+    y = x.copy()
+    if lim > 0 and over.any():
+        y[over] = np.sign(x[over]) * (k + (lim - k) * np.tanh((a[over] - k) / (lim - k)))
+    elif lim <= 0:
+        y[:] = 0.0
+    return y
+
+
 def render(pl: Plan, times: np.ndarray) -> np.ndarray:
     """(T, 68) float64 FAP values of the plan at ``times`` (s); columns of :data:`LAYER_FAPS` are set."""
     pers = pl.personality
@@ -364,8 +390,7 @@ def render(pl: Plan, times: np.ndarray) -> np.ndarray:
     for ax, w in ((0, 1.0), (1, 0.8), (2, 0.4)):
         s = np.sin(2 * np.pi * t[:, None] / per[None, :] + pl.idle_phase[ax][None, :]).sum(axis=1) / 3
         head[:, ax] += w * scale * s
-    lim = pers["limits"]["head"]
-    head = np.clip(head, -lim, lim) * AU_PER_DEG
+    head = soft_limit(head, pers["limits"]["head"]) * AU_PER_DEG
     out[:, 47:50] = np.clip(head, -316200, 316200)
     # brows: envelopes combined by maximum
     B = pers["brows"]
@@ -382,7 +407,9 @@ def render(pl: Plan, times: np.ndarray) -> np.ndarray:
     # blinks: fast close, hold, slower open
     K = pers["blink"]
     lid = np.zeros(t.size)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
     for s, c, h, o in pl.blinks:
+        h = max(h, dt)       # closed on at least one frame: at 25 fps a 30 ms hold could fall between frames
         i0, i1 = np.searchsorted(t, [s, s + c + h + o])
         tt = t[i0:i1]
         lid[i0:i1] = np.maximum(lid[i0:i1], np.minimum(_smooth((tt - s) / max(c, 1e-6)), 1 - _smooth((tt - s - c - h) / max(o, 1e-6))))
