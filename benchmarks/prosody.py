@@ -214,6 +214,11 @@ def main() -> None:
     secs, ratio = speed()
     print(f"speed: 600 s of events -> 25 fps layer in {1000 * secs:.0f} ms = {ratio:,.0f} × real time")
     if a.figure:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            print("figure: skipped (matplotlib is not installed in this environment)")
+            return
         figure(a.figure)
         print(f"figure: {a.figure}")
 

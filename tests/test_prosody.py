@@ -266,6 +266,26 @@ def test_deterministic_by_seed(corpus):
     assert np.allclose(a.values, d.values, atol=1.0)
 
 
+def test_same_text_same_draws_despite_tts_jitter():
+    _espeak()
+    from mpeg4fa.prosody.generator import content_key
+    from mpeg4fa.speech.say import say
+
+    text = "Did Peter bring the big purple map? Maybe, but not the boat."
+    a, b = utterance_prosody(say(text)), utterance_prosody(say(text))
+    pa, pb = plan(a), plan(b)
+    assert content_key(a) == content_key(b)
+    assert pa.primitives == pb.primitives and [m.axis for m in pa.movements] == [m.axis for m in pb.movements]
+    assert all(abs(x[0] - y[0]) < 0.02 for x, y in zip(pa.blinks, pb.blinks))
+    other = utterance_prosody(say("Please bring the big map from the boat."))
+    assert content_key(other) != content_key(a)
+
+
+def test_every_blink_is_seen_at_25_fps(corpus):
+    for t in corpus:
+        assert len(_blink_starts(t["layered"], 0.9 * 1024)) == len(t["plan"].blinks)
+
+
 def test_single_nod_shape(tmp_path):
     p = tmp_path / "p.toml"
     p.write_text("[accent]\nnod = 1.0\novershoot = 0\nswing = 0\nrepeat = 0\n[axis]\nx = 1\ny = 0\nz = 0\n"
@@ -411,6 +431,13 @@ def test_cli_bad_personality_exit_2(tmp_path):
     assert not out.exists()
     r = _run("lipsync", str(ev), "-o", str(out), "--prosody", str(bad))
     assert r.returncode == 2 and r.stderr.startswith(f"{bad}:4:9: error: ") and not out.exists()
+
+
+def test_cli_missing_input_file(tmp_path):
+    out = tmp_path / "x.fap"
+    for name in ("missing.json", "missing.wav"):
+        r = _run("prosody", str(tmp_path / name), "-o", str(out))
+        assert r.returncode == 2 and "no such file" in r.stderr and not out.exists()
 
 
 def test_cli_prosody_from_events_and_timings(tmp_path):

@@ -37,6 +37,9 @@ def _kind(path: str, forced: str) -> str:
         return forced
     p = Path(path)
     if not p.is_file():
+        if " " not in path.strip() and p.suffix.lower() in _AUDIO + _TIMINGS + (".json", ".txt"):
+            raise click.BadParameter(f"{path}: no such file (text to speak has no file suffix)",
+                                     param_hint="INPUT")
         return "text"
     suf = p.suffix.lower()
     if suf in _AUDIO:

@@ -140,11 +140,13 @@ def _span(p: Prosody, phone: int, k: int, lead: int) -> tuple[int, int] | None:
 
 
 def content_key(p: Prosody) -> int:
-    """A 32-bit digest of the events, phones and words (ms resolution) that seeds the plan with the seed."""
-    parts = [f"{p.duration:.3f}"]
-    parts += [f"{e.type[0]}{e.time:.3f},{float(e.end):.3f},{e.strength:.2f}{e.kind[:2]}" for e in p.events]
-    parts += [f"{lab}{s:.3f}{st}" for lab, s, _, st in p.phones]
-    parts += [f"{w:.3f}" for w in p.words]
+    """A 32-bit digest of what an utterance says — event types and kinds, phone labels and stress, the number
+    of words; times only (at 0.1 s) where there are no phones — that seeds the plan with the seed.  TTS timing
+    jitter (espeak-ng's events move by a millisecond between runs) does not change it."""
+    parts = [f"{e.type[0]}{e.kind[:2]}" for e in p.events] + [f"{lab}{st}" for lab, _, _, st in p.phones]
+    parts.append(str(len(p.words)))
+    if not p.phones:
+        parts += [f"{e.time:.1f}" for e in p.events]
     return zlib.crc32(";".join(parts).encode("utf-8"))
 
 
