@@ -350,6 +350,29 @@ def test_events_property_round_trip(events):
     assert format_events(q) == format_events(p)
 
 
+_phone = st.tuples(st.sampled_from(["a", "t", "_", "m"]), st.floats(0.01, 0.6), st.sampled_from([0, 1, 2]))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(_phone, min_size=1, max_size=40), st.integers(0, 2**32 - 1), st.sampled_from([10.0, 25.0, 60.0]))
+def test_generator_property_ranges(raw, seed, fps):
+    """Any phones, any seed, any rate: finite values, inside every FAP's documented range (D10)."""
+    phones, t = [], 0.0
+    for lab, d, stress in raw:
+        phones.append((lab, t, t + d, stress if lab == "a" else 0))
+        t += d
+    ev = from_phones(phones, [p[0] == "a" for p in phones], [p[1] for p in phones if p[0] == "t"], None, t)
+    s, _ = generate(ev, fps=fps, seed=seed)
+    assert s.n_frames == max(1, math.ceil(t * fps - 1e-9))
+    v = s.values.astype(float)
+    assert np.isfinite(v).all()
+    for f in range(19, 51):
+        if s.mask[:, f - 1].any():
+            lo, hi = spec.fap(f).documented_range
+            assert lo <= v[:, f - 1].min() and v[:, f - 1].max() <= hi, f
+    assert np.abs(v[:, 47:50]).max() <= 10 * AU_PER_DEG + 1
+
+
 def test_events_fuzz():
     base = format_events(Prosody([Event("accent", 0.1, 0.2, 1.0, phone=0), Event("pause", 0.3, 0.5),
                                   Event("boundary", 0.3, kind="comma")], [("a", 0.1, 0.2, 1)], [0.1], 0.6))
