@@ -266,6 +266,27 @@ def test_deterministic_by_seed(corpus):
     assert np.allclose(a.values, d.values, atol=1.0)
 
 
+def test_accents_are_espeaks_primary_stresses():
+    """Independent check: the number of accents is the number of primary-stress marks ' that the espeak-ng
+    program prints for the text (``espeak-ng -q -x``)."""
+    _espeak()
+    import shutil
+
+    if not shutil.which("espeak-ng"):
+        optional("espeak", "the espeak-ng program is not installed")
+    from mpeg4fa.speech.say import say
+
+    rng = random.Random(5)
+    for _ in range(8):
+        text = _sentence(rng)
+        x = subprocess.run(["espeak-ng", "-q", "-x", "-v", "en-us", text], capture_output=True, text=True,
+                           timeout=30).stdout
+        ev = utterance_prosody(say(text))
+        assert len(ev.of_type("accent")) == x.count("'"), (text, x)
+        for a in ev.of_type("accent"):
+            assert ev.phones[a.phone][3] == 1 and ev.phones[a.phone][1] == a.time
+
+
 def test_same_text_same_draws_despite_tts_jitter():
     _espeak()
     from mpeg4fa.prosody.generator import content_key
@@ -428,6 +449,20 @@ def test_personality_errors_positioned(tmp_path, text, where, words):
         assert loc.startswith(f"{p}:{where}")
 
 
+def test_shipped_calm_personality(corpus):
+    from mpeg4fa.prosody import personality_names
+
+    assert {"default", "calm"} <= set(personality_names())
+    calm = load_personality("calm")
+    assert calm.name == "calm" and calm["accent"]["nod"] == 0.30
+    assert calm["gaze"] == load_personality()["gaze"]                 # the rest from the default
+    ev = corpus[2]["events"]
+    s, pl = generate(ev, calm)
+    d, _ = generate(ev)
+    assert np.abs(s.values[:, 47]).max() < np.abs(d.values[:, 47]).max()
+    assert np.abs(s.values[:, 47:50]).max() <= 6 * AU_PER_DEG + 1
+
+
 def test_default_personality_is_the_paper_speaker():
     p = load_personality()
     assert (p["accent"]["nod"], p["accent"]["overshoot"], p["accent"]["swing"]) == (0.42, 0.18, 0.20)
@@ -499,6 +534,8 @@ def test_cli_prosody_text_and_say(tmp_path):
     assert r.returncode == 0, r.stderr
     s = read_fap(tmp_path / "s.fap")
     assert s.mask[:, 47].all() and s.mask[:, 18].all()    # on by default for say
+    r = _run("say", "Peter picked a few purple plums.", "-o", str(tmp_path / "c.fap"), "--prosody", "calm")
+    assert r.returncode == 0, r.stderr
     r = _run("say", "Peter picked a few purple plums.", "-o", str(tmp_path / "n.fap"), "--prosody", "off")
     assert not read_fap(tmp_path / "n.fap").mask[:, 47].any()
     r = _run("prosody", str(tmp_path / "s.wav"), "-o", str(tmp_path / "w.fap"), "--json")
