@@ -59,7 +59,7 @@ def statistics(n_sentences: int, seed: int = 22) -> dict:
     rng = random.Random(seed)
     prims: list[str] = []
     spans: list[int] = []
-    onsets = inits = blinks = planned = sp_blinks = 0
+    onsets = inits = blinks = planned = sp_blinks = reps = pairs = brow_acc = 0
     minutes = sp_minutes = 0.0
     head_max = 0.0
     closed = closures = 0
@@ -74,6 +74,9 @@ def statistics(n_sentences: int, seed: int = 22) -> dict:
         st = copy.deepcopy(u.stream)
         pl = apply_prosody(st, ev)
         prims += pl.primitives
+        reps += sum(a == b for a, b in zip(pl.primitives, pl.primitives[1:]))
+        pairs += max(len(pl.primitives) - 1, 0)
+        brow_acc += len(pl.brows) - len(ev.of_type("question_end"))   # one raise per question end, the rest on accents
         for m in pl.movements:
             if m.kind in ("nod", "overshoot"):
                 spans.append(sum(1 for _, s, e, _ in ev.phones if min(e, m.end) - max(s, m.start) > 1e-3))
@@ -94,7 +97,7 @@ def statistics(n_sentences: int, seed: int = 22) -> dict:
     n = len(prims)
     return {"sentences": made, "accents": n, "shares": {k: prims.count(k) / n for k in
                                                        ("nod", "overshoot", "swing", "none")},
-            "spans": spans, "initial": inits / max(onsets, 1), "onsets": onsets, "blink_rate": blinks / minutes,
+            "spans": spans, "repeat": reps / max(pairs, 1), "brow_accent": brow_acc / n, "initial": inits / max(onsets, 1), "onsets": onsets, "blink_rate": blinks / minutes,
             "planned_rate": planned / minutes, "speech_rate": sp_blinks / sp_minutes,
             "rest_rate": (planned - sp_blinks) / max(minutes - sp_minutes, 1e-9), "speech_share": sp_minutes / minutes,
             "head_max_au": head_max, "closures": (closed, closures), "minutes": minutes,
@@ -196,6 +199,12 @@ def main() -> None:
         print(f"  P({k:9s} | accent) {100 * got:5.1f} %   goal {100 * goal:.0f} ± 5   "
               f"{'ok' if abs(got - goal) <= 0.05 else 'MISS'}")
     print(f"  no movement        {100 * s['shares']['none']:5.1f} %")
+    iid = sum(pers["accent"][k] ** 2 for k in ("nod", "overshoot", "swing")) + (
+        1 - pers["accent"]["nod"] - pers["accent"]["overshoot"] - pers["accent"]["swing"]) ** 2
+    print(f"  repetition         {100 * s['repeat']:.1f} % of consecutive accents share the primitive "
+          f"(independent draws: {100 * iid:.1f} %)")
+    print(f"  brow raises        on {100 * s['brow_accent']:.0f} % of the accents (configured "
+          f"{100 * pers['brows']['accent']:.0f} %) and at every question end")
     sp = np.array(s["spans"])
     print(f"  nod span           {sp.min()}–{sp.max()} phones (mean {sp.mean():.2f}) over {sp.size} nods   goal 2–4 "
           f"{'ok' if sp.min() >= 2 and sp.max() <= 4 else 'MISS'}")

@@ -100,6 +100,27 @@ def test_primitive_shares_match_the_personality(corpus):
         assert abs(got - share) <= 0.05, (kind, got, n)
 
 
+def test_primitives_tend_to_repeat(corpus):
+    reps = pairs = 0
+    for t in corpus:
+        p = t["plan"].primitives
+        reps += sum(a == b for a, b in zip(p, p[1:]))
+        pairs += len(p) - 1
+    iid = sum(v * v for v in PAPER.values()) + (1 - sum(PAPER.values())) ** 2    # 0.289 for independent draws
+    assert reps / pairs >= iid + 0.08
+
+
+def test_brows_rise_on_stressed_syllables(corpus):
+    raised = total = 0
+    for t in corpus:
+        s = t["layered"]
+        for a in t["events"].of_type("accent"):
+            total += 1
+            i = np.searchsorted(s.times, a.time)
+            raised += s.values[i:i + 3, 30].max() > 30
+    assert 0.35 <= raised / total <= 0.75        # the personality's 45 %, plus raises that overlap
+
+
 def test_nods_span_two_to_four_phones_and_sit_on_their_accent(corpus):
     count = 0
     for t in corpus:
