@@ -512,6 +512,17 @@ def test_cli_bad_personality_exit_2(tmp_path):
     assert r.returncode == 2 and r.stderr.startswith(f"{bad}:4:9: error: ") and not out.exists()
 
 
+def test_cli_demo_and_say_check_the_personality_first(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[blink]\nrest_per_min = -1\n")
+    out = tmp_path / "demo"
+    r = _run("demo", "-o", str(out), "--no-video", "--prosody", str(bad))
+    assert r.returncode == 2 and r.stderr.startswith(f"{bad}:2:16: error: ") and not out.exists()
+    r = _run("say", "hello", "-o", str(tmp_path / "s.fap"), "--prosody", str(bad))
+    assert r.returncode == 2 and r.stderr.startswith(f"{bad}:2:16: error: ")
+    assert not (tmp_path / "s.fap").exists() and not (tmp_path / "s.wav").exists()
+
+
 def test_cli_missing_input_file(tmp_path):
     out = tmp_path / "x.fap"
     for name in ("missing.json", "missing.wav"):
