@@ -523,6 +523,27 @@ def test_cli_demo_and_say_check_the_personality_first(tmp_path):
     assert not (tmp_path / "s.fap").exists() and not (tmp_path / "s.wav").exists()
 
 
+def test_cli_lipsync_bookmarks_and_prosody(tmp_path):
+    """espeak-ng events with an SSML <mark> (an expression bookmark) -> lipsync --prosody on: the expression,
+    the closures and the head movement together."""
+    _espeak()
+    from mpeg4fa.fap import read_fap
+    from mpeg4fa.speech import read_timings
+    from mpeg4fa.speech.espeak import synthesize
+
+    sp = synthesize('<speak>Bob made <mark name="emo:joy"/>my mobile map, maybe.</speak>', ssml=True)
+    ev = tmp_path / "ev.json"
+    ev.write_text(json.dumps(sp.events))
+    o = tmp_path / "o.fap"
+    r = _run("lipsync", str(ev), "-o", str(o), "--prosody", "on")
+    assert r.returncode == 0, r.stderr
+    s = read_fap(o)
+    assert (s.expression[:, 0] == 1).any() and s.expression[:, 1].max() > 0     # joy from the mark
+    assert s.mask[:, 47].all() and np.abs(s.values[:, 47]).max() > 0
+    q = lipsync_quality(s, read_timings(ev))
+    assert q["bilabial"]["count"] >= 5 and q["bilabial"]["share"] == 1.0
+
+
 def test_cli_missing_input_file(tmp_path):
     out = tmp_path / "x.fap"
     for name in ("missing.json", "missing.wav"):
