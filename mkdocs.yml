@@ -25,6 +25,7 @@ nav:
   - Speech: speech.md
   - Importers: importers.md
   - Conformance: conformance.md
+  - Visual prosody: prosody.md
   - Performance: performance.md
   - Testing: testing.md
 exclude_docs: |

@@ -22,11 +22,15 @@ fill = Extension(
 _cases = sorted(p.name for p in Path(__file__).resolve().parent.joinpath("conformance", "cases").iterdir()
                 if p.is_dir() and p.name.isidentifier())
 _case_packages = [f"mpeg4fa._conformance.{c}" for c in _cases]
+# facedefs/ subfolders (prosody personalities, rig maps, ...) are data packages of mpeg4fa._facedefs
+_facedef_packages = sorted(f"mpeg4fa._facedefs.{p.name}" for p in
+                           Path(__file__).resolve().parent.joinpath("facedefs").iterdir()
+                           if p.is_dir() and p.name.isidentifier())
 
 setup(
     packages=find_packages(include=["mpeg4fa", "mpeg4fa.*"]) + ["mpeg4fa.spec.data", "mpeg4fa._models",
                                                               "mpeg4fa._facedefs", "mpeg4fa._conformance"]
-    + _case_packages,
+    + _facedef_packages + _case_packages,
     package_dir={"mpeg4fa._models": "models", "mpeg4fa._facedefs": "facedefs",
                  "mpeg4fa._conformance": "conformance/cases"},
     # all package data is declared here (a [tool.setuptools.package-data] table in pyproject.toml would replace
@@ -35,7 +39,8 @@ setup(
         "mpeg4fa": ["py.typed"],
         "mpeg4fa.spec.data": ["*.csv"],
         "mpeg4fa._models": ["*.wrl", "*.wrl.gz", "*.bt", "*.json", "*.toml", "*.md"],
-        "mpeg4fa._facedefs": ["*.toml", "*.json", "*.md", "*/*.toml", "*/*.json", "*/*.md"],
+        "mpeg4fa._facedefs": ["*.toml", "*.json", "*.md"],
+        **{pkg: ["*.toml", "*.json", "*.md", "*.csv"] for pkg in _facedef_packages},
         **{pkg: ["*"] for pkg in _case_packages},
     },
     ext_modules=[fill],

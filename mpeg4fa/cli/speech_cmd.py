@@ -12,6 +12,7 @@ import click
 
 from ..errors import ExportError, ValidationError
 from ._common import InputPath, decimals_option, echo_json, finish_stream, json_option
+from .prosody_cmd import personality, prosody_option
 
 _FORMATS = ["auto", "plain", "pho", "textgrid", "espeak", "polly", "azure"]
 _ALPHABETS = ["auto", "ipa", "espeak", "sampa", "arpabet"]
@@ -59,18 +60,26 @@ def _summary(stream, timings) -> dict:
 @click.option("-m", "--model", "model_path", default=None, type=click.Path(dir_okay=False),
               help="Calibrate the lip closure on this face model (jaw compensation, neutral lip gap).")
 @click.option("--visemes", is_flag=True, help="Also write FAP 1 viseme pairs (for viseme-table models).")
+@prosody_option("off")
 @decimals_option
 @json_option
-def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, decimals, as_json):
+def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, prosody, prosody_seed, decimals,
+            as_json):
     """Phoneme timings (plain, .pho, TextGrid, espeak/Polly/Azure JSON) -> low-level FAP stream (.fap)."""
     from ..fap import write_fap
     from ..speech import lipsync as run
 
+    pers = personality(prosody)
     t = _read(timings, fmt, alphabet, tier)
     if not t.labels:
         raise ValidationError("no phonemes: the timing file is empty (nothing to animate)", source=timings)
     cal = _calibrated(model_path)[1] if model_path else {}
-    stream = finish_stream(run(t, fps=fps, lang=lang, visemes=visemes, **cal), decimals)
+    stream = run(t, fps=fps, lang=lang, visemes=visemes, **cal)
+    if pers is not None:
+        from ..prosody import apply_prosody, from_timings
+
+        apply_prosody(stream, from_timings(t, lang=lang), pers, prosody_seed)
+    stream = finish_stream(stream, decimals)
     write_fap(stream, output)
     info = _summary(stream, t) | {"output": output}
     if as_json:
@@ -93,9 +102,10 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
               "calibrated on it (jaw compensation, neutral lip gap).")
 @click.option("--size", type=click.IntRange(16, 4096), default=512, show_default=True,
               help="Video size in pixels (.mp4; even).")
+@prosody_option("on")
 @decimals_option
 @json_option
-def say(text, output, voice, fps, rate, model_path, size, decimals, as_json):
+def say(text, output, voice, fps, rate, model_path, size, prosody, prosody_seed, decimals, as_json):
     """Text -> espeak-ng speech + phoneme events -> coarticulation -> FAP stream -> talking face.
 
     Emoticons :-) :-( ;-) :-D :-O become FAP 2 expression bookmarks at their word."""
@@ -115,10 +125,15 @@ def say(text, output, voice, fps, rate, model_path, size, decimals, as_json):
     folder = out.parent if str(out.parent) else Path(".")
     if not folder.is_dir():
         raise ExportError(f"{out}: folder {folder} does not exist")
+    pers = personality(prosody)
     model, cal = None, {}
     if ext == ".mp4" or model_path:
         model, cal = _calibrated(model_path)
     u = run(text, voice=voice, fps=fps, rate=rate, **cal)
+    if pers is not None:
+        from ..prosody import apply_prosody, utterance_prosody
+
+        apply_prosody(u.stream, utterance_prosody(u, voice), pers, prosody_seed)
     u.stream = finish_stream(u.stream, decimals)
     written = []
     if ext in (".fap", ".wav"):
