@@ -75,13 +75,17 @@ def _token_columns(diags, stream_path) -> None:
 @click.option("--no-exact", is_flag=True, help="Skip the morph-target form (npz only needs baked points).")
 @click.option("--backend", type=click.Choice(["auto", "kernel", "numpy"]), default="auto", show_default=True,
               help="Batch geometry: the compiled kernel (auto: when built) or numpy GEMMs; same results.")
+@click.option("--rig", type=click.Choice(["arkit"]), default=None,
+              help="glb: exactly the rig's named morph targets (52 ARKit shapes baked from the tables) and their "
+                   "weight animation (docs/rigs.md).")
+@click.option("--map", "rig_map", type=click.Path(dir_okay=False), help="--rig: your own mapping TOML.")
 @export_options(with_format=False)
 @json_option
 @click.option("--progress/--no-progress", "show_progress", default=True, help="Progress bar on stderr.")
 @click.option("-q", "--quiet", is_flag=True, help="Do not print warnings.")
 def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, transform_units, highlevel_amplitude,
            mirror, fapu, face, fit, range_check, v20_divisor, strict_bifs, displacement_order, scene_format,
-           lenient, chunk, no_exact, backend, bake, max_targets, usd_skel, audio, meters_per_unit, as_json, show_progress,
+           lenient, chunk, no_exact, backend, rig, rig_map, bake, max_targets, usd_skel, audio, meters_per_unit, as_json, show_progress,
            quiet):
     """Decode STREAM (.fap) on a face model and write meshes per frame (NPZ layout: docs/decoder.md).
 
@@ -92,6 +96,12 @@ def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, trans
     from ..model import load_model, parse_fapu_option
 
     fmt_entry = format_for(output, fmt)
+    if rig is not None:
+        from ..rigs.cli_support import decode_rig
+
+        decode_rig(stream, model_path, output, rig, rig_map, lenient=lenient, meters_per_unit=meters_per_unit,
+                   as_json=as_json, quiet=quiet)
+        return
     fapu_map = parse_fapu_option(fapu) if fapu else None
     model = load_model(model_path, face=face, fapu=fapu_map, displacement_order=displacement_order, fit=fit,
                        scene_format=scene_format, strict_bifs=strict_bifs)
