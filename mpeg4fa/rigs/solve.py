@@ -46,8 +46,8 @@ def effective_faps(stream: FapStream, *, highlevel: bool = True) -> np.ndarray:
     low[:, :2] = 0.0
     if highlevel and (stream.mask[:, 0].any() or stream.mask[:, 1].any()):
         vis, expr = _highlevel_tables()
-        v = fill_categorical(np.repeat(stream.mask[:, :1], 4, 1), stream.viseme, "hold")
-        e = fill_categorical(np.repeat(stream.mask[:, 1:2], 6, 1), stream.expression, "hold")
+        v = fill_categorical(stream.mask[:, 0], stream.viseme, "hold")
+        e = fill_categorical(stream.mask[:, 1], stream.expression, "hold")
         seen = stream.mask[:, 0].cumsum() > 0
         for t in np.flatnonzero(seen):
             b = float(v[t, 2])
@@ -172,7 +172,7 @@ def visemes_from_stream(rig: Rig, stream: FapStream, faps: np.ndarray | None = N
     over = s > 1.0
     w[over] /= s[over, None]
     if stream.mask[:, 0].any():
-        v = fill_categorical(np.repeat(stream.mask[:, :1], 4, 1), stream.viseme, "hold")
+        v = fill_categorical(stream.mask[:, 0], stream.viseme, "hold")
         seen = np.flatnonzero(stream.mask[:, 0].cumsum() > 0)
         for k in seen.tolist():
             row = np.zeros(len(rig.shapes))

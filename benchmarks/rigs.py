@@ -1,0 +1,104 @@
+"""FAP -> ARKit -> FAP round trip on the default model (issue 24): feature-point error in mm.
+
+For each stream (a lipsync stream made from ../shared/realdata/speech/hello_welcome.json and the real Xface
+streams in ../shared/realdata/xface), keep the FAPs the ARKit mapping covers, convert to the 52 ARKit weights
+(bounded least squares), back to FAPs, decode both on the default model and compare the skin vertices
+nearest to the MPEG-4 feature points, frame by frame.  Prints the CPU, mean / 95th percentile / max error in mm
+and the conversion speed.  Run: ``.venv/bin/python benchmarks/rigs.py`` (about 20 s).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import mpeg4fa
+from mpeg4fa.fap import read_fap
+from mpeg4fa.rigs import curves_to_stream, effective_faps, load_rig, stream_to_curves
+
+ROOT = Path(__file__).resolve().parents[1]
+REAL = ROOT.parent / "shared" / "realdata"
+
+
+def cpu() -> str:
+    try:
+        for ln in open("/proc/cpuinfo"):
+            if ln.startswith("model name"):
+                return ln.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown CPU"
+
+
+def covered_only(stream, rig):
+    """The stream with its effective FAP values (D6 hold) on the FAPs the mapping covers, others 0."""
+    from mpeg4fa.fap.stream import FapStream
+
+    f = effective_faps(stream)
+    out = FapStream.empty(stream.n_frames, fps=stream.fps)
+    out.frame_numbers = stream.frame_numbers.copy()
+    cov = rig.covered.copy()
+    for a in rig.angles:
+        if a.fap:
+            cov[a.fap - 1] = True
+    out.values[:, cov] = f[:, cov]
+    out.mask[:, cov] = True
+    return out
+
+
+def fp_vertices(model):
+    """(mesh, vertex) of the skin vertex nearest to each present feature point (neutral face)."""
+    pts = model.neutral_points()
+    fp = model.feature_points[model.fp_present]
+    out = []
+    for p in fp:
+        best = min(((m, int(np.argmin(np.linalg.norm(v - p, axis=1)))) for m, v in enumerate(pts)),
+                   key=lambda mv: np.linalg.norm(pts[mv[0]][mv[1]] - p))
+        out.append(best)
+    return out
+
+
+def fp_track(anim, verts) -> np.ndarray:
+    return np.stack([anim.meshes[m].points[:, v] for m, v in verts], axis=1)   # (T, P, 3)
+
+
+def main() -> int:
+    print(f"CPU: {cpu()}")
+    model = mpeg4fa.load_model(None)
+    rig = load_rig("arkit")
+    verts = fp_vertices(model)
+    streams = []
+    with tempfile.TemporaryDirectory() as tmp:
+        speech = REAL / "speech" / "hello_welcome.json"
+        if speech.is_file():
+            out = Path(tmp) / "lipsync.fap"
+            subprocess.run([str(Path(sys.executable).with_name("mpeg4fa")), "lipsync", str(speech), "-o", str(out)],
+                           check=True, capture_output=True)
+            streams.append(("lipsync hello_welcome", read_fap(out)))
+        for name in ("anger", "joy", "hate"):
+            p = REAL / "xface" / f"{name}.fap"
+            if p.is_file():
+                streams.append((f"xface {name}", read_fap(p, lenient=True)))
+    print(f"{'stream':24} {'frames':>6} {'mean mm':>8} {'p95 mm':>7} {'max mm':>7} {'ms/frame':>8}")
+    for label, st in streams:
+        ref = covered_only(st, rig)
+        t0 = time.perf_counter()
+        curves = stream_to_curves(ref, rig)
+        back = curves_to_stream(curves, rig, fps=ref.fps)
+        dt = time.perf_counter() - t0
+        back.frame_numbers = ref.frame_numbers.copy()
+        a = fp_track(mpeg4fa.decode(model, ref, exact=False), verts)
+        b = fp_track(mpeg4fa.decode(model, back, exact=False), verts)
+        err = np.linalg.norm(a - b, axis=2).ravel()
+        print(f"{label:24} {st.n_frames:6d} {err.mean():8.3f} {np.percentile(err, 95):7.3f} {err.max():7.3f} "
+              f"{1000 * dt / max(st.n_frames, 1):8.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
