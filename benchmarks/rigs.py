@@ -52,15 +52,19 @@ def covered_only(stream, rig):
 
 
 def fp_vertices(model):
-    """(mesh, vertex) of the skin vertex nearest to each present feature point (neutral face)."""
+    """(mesh, vertex) of the vertex nearest to each present feature point (neutral face), and the points'
+    MPEG-4 groups (2 jaw/inner lips, 3 eyes, 4 brows, 5 cheeks, 6 tongue, 8 outer lips, 9 nose, ...)."""
+    from mpeg4fa import spec
+
     pts = model.neutral_points()
     fp = model.feature_points[model.fp_present]
+    groups = np.array([p.group for p in spec.feature_points()])[model.fp_present]
     out = []
     for p in fp:
         best = min(((m, int(np.argmin(np.linalg.norm(v - p, axis=1)))) for m, v in enumerate(pts)),
                    key=lambda mv: np.linalg.norm(pts[mv[0]][mv[1]] - p))
         out.append(best)
-    return out
+    return out, groups
 
 
 def fp_track(anim, verts) -> np.ndarray:
@@ -71,7 +75,7 @@ def main() -> int:
     print(f"CPU: {cpu()}")
     model = mpeg4fa.load_model(None)
     rig = load_rig("arkit")
-    verts = fp_vertices(model)
+    verts, groups = fp_vertices(model)
     streams = []
     with tempfile.TemporaryDirectory() as tmp:
         speech = REAL / "speech" / "hello_welcome.json"
@@ -84,7 +88,9 @@ def main() -> int:
             p = REAL / "xface" / f"{name}.fap"
             if p.is_file():
                 streams.append((f"xface {name}", read_fap(p, lenient=True)))
-    print(f"{'stream':24} {'frames':>6} {'mean mm':>8} {'p95 mm':>7} {'max mm':>7} {'ms/frame':>8}")
+    print(f"{'stream':24} {'frames':>6} {'mean mm':>8} {'p95 mm':>7} {'max mm':>7} {'ms/frame':>8}  "
+          "max mm by feature-point group (2 jaw+inner lips, 3 eyes, 4 brows, 5 cheeks, 6 tongue, 8 outer lips, "
+          "9 nose)")
     for label, st in streams:
         ref = covered_only(st, rig)
         t0 = time.perf_counter()
@@ -94,9 +100,11 @@ def main() -> int:
         back.frame_numbers = ref.frame_numbers.copy()
         a = fp_track(mpeg4fa.decode(model, ref, exact=False), verts)
         b = fp_track(mpeg4fa.decode(model, back, exact=False), verts)
-        err = np.linalg.norm(a - b, axis=2).ravel()
+        e2 = np.linalg.norm(a - b, axis=2)                  # (T, P)
+        err = e2.ravel()
+        by = "  ".join(f"{g}:{e2[:, groups == g].max():.2f}" for g in (2, 3, 4, 5, 6, 8, 9) if (groups == g).any())
         print(f"{label:24} {st.n_frames:6d} {err.mean():8.3f} {np.percentile(err, 95):7.3f} {err.max():7.3f} "
-              f"{1000 * dt / max(st.n_frames, 1):8.2f}")
+              f"{1000 * dt / max(st.n_frames, 1):8.2f}  {by}")
     return 0
 
 
