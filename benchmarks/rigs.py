@@ -88,15 +88,18 @@ def main() -> int:
             p = REAL / "xface" / f"{name}.fap"
             if p.is_file():
                 streams.append((f"xface {name}", read_fap(p, lenient=True)))
-    print(f"{'stream':24} {'frames':>6} {'mean mm':>8} {'p95 mm':>7} {'max mm':>7} {'ms/frame':>8}  "
+    print(f"{'stream':24} {'frames':>6} {'mean mm':>8} {'p95 mm':>7} {'max mm':>7} {'to ms/f':>7} {'from ms/f':>9}  "
           "max mm by feature-point group (2 jaw+inner lips, 3 eyes, 4 brows, 5 cheeks, 6 tongue, 8 outer lips, "
           "9 nose)")
+    if streams:                                   # warm up (scipy.optimize import, table reads)
+        curves_to_stream(stream_to_curves(covered_only(streams[0][1], rig), rig), rig)
     for label, st in streams:
         ref = covered_only(st, rig)
         t0 = time.perf_counter()
         curves = stream_to_curves(ref, rig)
+        t1 = time.perf_counter()
         back = curves_to_stream(curves, rig, fps=ref.fps)
-        dt = time.perf_counter() - t0
+        dt = (t1 - t0, time.perf_counter() - t1)
         back.frame_numbers = ref.frame_numbers.copy()
         a = fp_track(mpeg4fa.decode(model, ref, exact=False), verts)
         b = fp_track(mpeg4fa.decode(model, back, exact=False), verts)
@@ -104,7 +107,25 @@ def main() -> int:
         err = e2.ravel()
         by = "  ".join(f"{g}:{e2[:, groups == g].max():.2f}" for g in (2, 3, 4, 5, 6, 8, 9) if (groups == g).any())
         print(f"{label:24} {st.n_frames:6d} {err.mean():8.3f} {np.percentile(err, 95):7.3f} {err.max():7.3f} "
-              f"{1000 * dt / max(st.n_frames, 1):8.2f}  {by}")
+              f"{1000 * dt[0] / st.n_frames:7.2f} {1000 * dt[1] / st.n_frames:9.3f}  {by}")
+    # a one-minute iPhone capture (60 fps, random weights on 10 shapes at a time, head moving): ARKit -> FAP
+    from mpeg4fa.rigs import Curves
+
+    rng = np.random.default_rng(1)
+    t_n = 3600
+    w = np.zeros((t_n, 52))
+    for k in range(t_n):
+        pick = rng.choice(52, 10, replace=False)
+        w[k, pick] = rng.uniform(0, 1, 10)
+    ang = np.zeros((t_n, 9))
+    ang[:, :3] = rng.uniform(-0.3, 0.3, (t_n, 3))
+    cap = Curves(np.arange(t_n) / 60.0, w, list(rig.shapes), np.ones(52, bool), ang,
+                 [a.name for a in rig.angles], np.ones(9, bool))
+    t0 = time.perf_counter()
+    curves_to_stream(cap, rig, fps=25)
+    dt = time.perf_counter() - t0
+    print(f"ARKit capture -> FAP: {t_n} frames (1 min at 60 fps) in {dt:.2f} s ({1000 * dt / t_n:.2f} ms/frame, "
+          f"{t_n / 60 / dt:.0f}x real time)")
     return 0
 
 

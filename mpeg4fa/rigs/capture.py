@@ -157,7 +157,7 @@ def parse_arkit_csv(text: str, source: str = "<csv>", *, lenient: bool = False,
             raise ParseError(f"unknown column {name!r}{hint}", source=source, line=hline, col=int(starts[k]),
                              snippet=header)
         if name in col_of:
-            raise ParseError(f"duplicate column {name!r} (first at column {col_of[name] + 1})", source=source,
+            raise ParseError(f"duplicate column {name!r} (also field {col_of[name] + 1})", source=source,
                              line=hline, col=int(starts[k]), snippet=header)
         col_of[name] = k
     if "Timecode" not in col_of:

@@ -84,7 +84,7 @@ def faps_to_weights(rig: Rig, faps: np.ndarray, shapes: np.ndarray | None = None
     """Weights (T, S) in [0, 1] that best reproduce ``faps`` (T, 68) (bounded least squares, see the module
     docs).  ``shapes``: (S,) bool, the shapes that take part (others stay 0; default: every shape with a
     non-empty row)."""
-    from scipy.optimize import lsq_linear
+    from scipy.optimize import lsq_linear, nnls
 
     faps = np.asarray(faps, np.float64)
     cols, c = _scales(rig)
@@ -103,7 +103,9 @@ def faps_to_weights(rig: Rig, faps: np.ndarray, shapes: np.ndarray | None = None
         b = np.concatenate([row, np.zeros(a.shape[1])])
         x = pinv @ b
         if x.min() < 0 or x.max() > 1:
-            x = lsq_linear(a_full, b, bounds=(0.0, 1.0), method="bvls").x
+            x = nnls(a_full, b)[0]                     # the lower bound alone (fast); both when needed
+            if x.max() > 1:
+                x = lsq_linear(a_full, b, bounds=(0.0, 1.0), method="bvls").x
         sol[i] = np.clip(x, 0.0, 1.0)
     out[:, use] = sol[inv]
     return out
