@@ -305,6 +305,15 @@ def test_decode_rig_arkit_glb(tmp_path, lipsync_fap):
     anim = doc["animations"][0]
     paths = {c["target"]["path"] for c in anim["channels"]}
     assert paths == {"weights", "rotation", "translation"}
+    rot = next(c for c in anim["channels"] if c["target"]["path"] == "rotation")
+    assert doc["nodes"][rot["target"]["node"]]["name"] == "Head"
+    q = accessor(doc, blob, anim["samplers"][rot["sampler"]]["output"])
+    angle = 2 * np.arccos(np.clip(np.abs(q[:, 3]), 0, 1))
+    assert angle == pytest.approx([0, 0.02, 0.04, 0], abs=1e-4)          # head_yaw 0, 2000, 4000 AU = 1e-5 rad
+    assert np.abs(q[2, 1]) == pytest.approx(np.sin(0.02), abs=1e-4)      # about the vertical axis
+    w = accessor(doc, blob, anim["samplers"][next(c for c in anim["channels"]
+                                                  if c["target"]["path"] == "weights")["sampler"]]["output"])
+    assert w.reshape(4, 52)[:, ARKIT_NAMES.index("jawOpen")] == pytest.approx([0, 0.5, 1, 0.2], abs=0.01)
 
 
 def _avatar(path: Path, names: list[str]):

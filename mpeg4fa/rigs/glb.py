@@ -46,7 +46,8 @@ def _kabsch(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def head_track(model: Any, faps: np.ndarray, frame_numbers: np.ndarray, fps: float) -> np.ndarray | None:
     """(T, 7) quaternion (x, y, z, w) + translation of the whole head per frame from head_pitch/yaw/roll
-    (FAPs 48–50; the model's own rotation, fitted rigidly to its decoded points), or None when they are 0."""
+    (FAPs 48–50), or None when they are 0.  The model's own head rotation is decoded and fitted rigidly to the
+    mesh that follows it most rigidly (the teeth or the eyes of a model whose neck skin blends, D4 + D3)."""
     head = np.asarray(faps[:, 47:50], np.float64)
     if not np.any(head):
         return None
@@ -58,12 +59,20 @@ def head_track(model: Any, faps: np.ndarray, frame_numbers: np.ndarray, fps: flo
     st.mask[:, 47:50] = True
     st.values[:, 47:50] = u
     anim = mpeg4fa.decode(model, st, exact=False)
-    a = np.concatenate([np.asarray(m.points[0], np.float64) for m in anim.meshes])
-    rows = []
-    for k in range(len(u)):
-        b = np.concatenate([np.asarray(m.points[k], np.float64) for m in anim.meshes])
-        q, t = _kabsch(a, b)
-        rows.append(np.concatenate([q, t]))
+    pts = [np.asarray(m.points, np.float64) for m in anim.meshes]
+    far = int(np.argmax(np.abs(u).sum(axis=1)))
+    best, best_res = 0, np.inf
+    for m, p in enumerate(pts):
+        size = float(np.ptp(p[0], axis=0).max()) if len(p[0]) >= 3 else 0.0
+        if size <= 0:
+            continue
+        q, t = _kabsch(p[0], p[far])
+        from scipy.spatial.transform import Rotation
+
+        res = float(np.abs(Rotation.from_quat(q).apply(p[0]) + t - p[far]).max()) / size
+        if res < best_res:
+            best, best_res = m, res
+    rows = [np.concatenate(_kabsch(pts[best][0], pts[best][k])) for k in range(len(u))]
     track = np.asarray(rows)[np.asarray(inv).reshape(-1)]
     for k in range(1, len(track)):                       # one hemisphere: slerp takes the short way
         if np.dot(track[k, :4], track[k - 1, :4]) < 0:
