@@ -392,3 +392,53 @@ def test_round_trip_on_xface_streams():
         cov = rig.covered
         err = np.abs(back.values[:, cov] - f[:, cov])
         assert np.median(err) <= 2 and err.mean() < 10          # FAP units (MNS ≈ 0.03 mm)
+
+
+# ------------------------------------------------------------------------------ properties and fuzz
+
+from hypothesis import given, settings, strategies as hst  # noqa: E402
+
+
+@settings(max_examples=40, deadline=None)
+@given(hst.lists(hst.floats(0, 1, allow_nan=False), min_size=52, max_size=52),
+       hst.floats(0, 86000, allow_nan=False), hst.floats(-3, 3, allow_nan=False))
+def test_csv_write_read_property(tmp_path_factory, weights, t0, yaw):
+    from mpeg4fa.rigs import Curves, read_arkit, write_arkit_csv
+
+    d = tmp_path_factory.mktemp("prop")
+    w = np.array([weights, weights[::-1]])
+    ang = np.zeros((2, 9))
+    ang[:, 0] = yaw
+    c = Curves(np.array([t0, t0 + 0.04]), w, list(ARKIT_NAMES), np.ones(52, bool), ang, list(ARKIT_ANGLES),
+               np.ones(9, bool))
+    write_arkit_csv(c, d / "p.csv")
+    back = read_arkit(d / "p.csv")
+    assert np.abs(back.weights - w).max() <= 5e-7 and np.abs(back.angles - ang).max() <= 5e-7
+    assert back.times == pytest.approx([0.0, 0.04], abs=2e-5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(hst.recursive(hst.none() | hst.booleans() | hst.integers(-10**6, 10**6) | hst.floats(allow_nan=False)
+                     | hst.text(max_size=5), lambda ch: hst.lists(ch, max_size=4)
+                     | hst.dictionaries(hst.text(max_size=4), ch, max_size=4), max_leaves=20))
+def test_position_json_reads_what_json_writes(value):
+    from mpeg4fa.rigs import _jsonpos
+
+    text = json.dumps(value, indent=1)
+    got, pos = _jsonpos.loads(text, "<t>")
+    assert got == json.loads(text)
+
+
+def test_json_capture_fuzz_never_crashes():
+    from mpeg4fa.rigs.capture import parse_arkit_json
+
+    rng = np.random.default_rng(7)
+    base = '{"frames": [{"time": 0, "weights": {"jawOpen": 0.2}}, {"time": 0.1, "weights": {"jawOpen": 0.4}}]}'
+    for _ in range(200):
+        b = bytearray(base.encode())
+        for _ in range(rng.integers(1, 5)):
+            b[rng.integers(len(b))] = rng.choice(list(b'{}[]":,.0123456789tjN-e '))
+        try:
+            parse_arkit_json(b.decode("utf-8", "replace"), "fuzz.json")
+        except mpeg4fa.errors.ParseError:
+            pass
