@@ -24,7 +24,8 @@ _case_packages = ["mpeg4fa._conformance.cases"] + [f"mpeg4fa._conformance.cases.
 
 setup(
     packages=find_packages(include=["mpeg4fa", "mpeg4fa.*"]) + ["mpeg4fa.spec.data", "mpeg4fa._models",
-                                                              "mpeg4fa._facedefs", "mpeg4fa._conformance"]
+                                                              "mpeg4fa._facedefs", "mpeg4fa._facedefs.rigs",
+                                                              "mpeg4fa._conformance"]
     + _case_packages,
     package_dir={"mpeg4fa._models": "models", "mpeg4fa._facedefs": "facedefs",
                  "mpeg4fa._conformance": "conformance"},

@@ -63,17 +63,18 @@ def retarget(input, output, to, from_, onto, map_file, fmt, viseme_format, fps, 
             rig = rigs.load_rig("arkit", map_file)
             curves = rigs.read_arkit(input, lenient=lenient, fps=capture_fps)
         else:
-            from .. import rigs as _r
-            from ..rigs.visemes import read_visemes
+            from ..rigs.visemes import read_rhubarb, read_visemes
 
-            rig = _r.load_rig("oculus", None if from_ == "rhubarb" else map_file)
+            rig = rigs.load_rig("oculus", None if from_ == "rhubarb" else map_file)
             if from_ == "rhubarb":
-                from ..rigs.visemes import read_rhubarb
-
-                curves = read_rhubarb(input, _r.load_cues(map_file), fps=fps)
+                curves = read_rhubarb(input, rigs.load_cues(map_file), fps=fps)
             else:
                 curves = read_visemes(input, rig, fps=fps, lenient=lenient, format=viseme_format)
         diags += curves.warnings
+        if curves.n_frames == 0:
+            from ..errors import ParseError
+
+            raise ParseError("no frames (nothing to convert)", source=str(input))
         stream = rigs.curves_to_stream(curves, rig, fps=fps, highlevel=highlevel)
         write_fap(stream, output)
         summary.update(frames=stream.n_frames, fps=fps, faps=[j + 1 for j in range(68) if stream.mask[:, j].any()])
