@@ -23,6 +23,8 @@ from .mapping import Rig
 #: ridge weights (relative to the shape-space terms): pick the minimum-norm answer among equals
 LAM_WEIGHTS = 1e-4
 MU_FAPS = 1e-6
+#: weight of the "weights sum to 1" row for mixtures (visemes), in shape-relative units
+SIMPLEX_WEIGHT = 10.0
 
 
 def _scales(rig: Rig) -> tuple[np.ndarray, np.ndarray]:
@@ -80,27 +82,35 @@ def _highlevel_tables() -> tuple[dict[int, np.ndarray], dict[int, np.ndarray]]:
     return out[0], out[1]
 
 
-def faps_to_weights(rig: Rig, faps: np.ndarray, shapes: np.ndarray | None = None) -> np.ndarray:
+def faps_to_weights(rig: Rig, faps: np.ndarray, shapes: np.ndarray | None = None, *,
+                    simplex: bool = False) -> np.ndarray:
     """Weights (T, S) in [0, 1] that best reproduce ``faps`` (T, 68) (bounded least squares, see the module
     docs).  ``shapes``: (S,) bool, the shapes that take part (others stay 0; default: every shape with a
-    non-empty row)."""
+    non-empty row).  ``simplex``: the weights are a mixture (visemes): shapes with an empty row (sil) take
+    part too and the weights are held to sum to 1 (a row ``SIMPLEX_WEIGHT · (Σw − 1)`` in the least squares),
+    so that one open vowel is not explained as a closed mouth plus two others."""
     from scipy.optimize import lsq_linear, nnls
 
     faps = np.asarray(faps, np.float64)
     cols, c = _scales(rig)
-    use = np.any(rig.matrix != 0, axis=1) if shapes is None else np.asarray(shapes, bool) & np.any(
-        rig.matrix != 0, axis=1)
+    nonempty = np.any(rig.matrix != 0, axis=1) | simplex
+    use = nonempty if shapes is None else np.asarray(shapes, bool) & nonempty
     out = np.zeros((faps.shape[0], len(rig.shapes)))
     if not use.any() or faps.shape[0] == 0:
         return out
     a = (rig.matrix[use][:, cols] / c).T                    # (n, S') shape-relative FAP columns
-    a_full = np.vstack([a, np.sqrt(LAM_WEIGHTS) * np.eye(a.shape[1])])
+    k = a.shape[1]
+    blocks = [a, np.sqrt(LAM_WEIGHTS) * np.eye(k)] + ([SIMPLEX_WEIGHT * np.ones((1, k))] if simplex else [])
+    a_full = np.vstack(blocks)
+    tail = np.zeros(k + simplex)
+    if simplex:
+        tail[-1] = SIMPLEX_WEIGHT
     target = faps[:, cols] / c
     u, inv = _unique_rows(target)
     sol = np.zeros((len(u), a.shape[1]))
     pinv = np.linalg.pinv(a_full)
     for i, row in enumerate(u):
-        b = np.concatenate([row, np.zeros(a.shape[1])])
+        b = np.concatenate([row, tail])
         x = pinv @ b
         if x.min() < 0 or x.max() > 1:
             x = nnls(a_full, b)[0]                     # the lower bound alone (fast); both when needed
@@ -164,15 +174,13 @@ def faps_from_angles(rig: Rig, angles: np.ndarray, faps: np.ndarray, present: np
 
 def visemes_from_stream(rig: Rig, stream: FapStream, faps: np.ndarray | None = None) -> np.ndarray:
     """Oculus viseme weights (T, 15): from FAP 1 where it was transmitted (D5: v1 gets b/63, v2 (63−b)/63;
-    select 0 = sil), else solved from the low-level lip FAPs; sil takes what the others leave (sum 1)."""
+    select 0 = sil), else solved from the low-level lip FAPs as a mixture (weights summing to 1, sil the
+    neutral face); sil takes what the others leave."""
     from ..animate.values import fill_categorical
 
     t = stream.n_frames
     low = effective_faps(stream, highlevel=False) if faps is None else faps
-    w = faps_to_weights(rig, low)
-    s = w.sum(axis=1)
-    over = s > 1.0
-    w[over] /= s[over, None]
+    w = faps_to_weights(rig, low, simplex=True)
     if stream.mask[:, 0].any():
         v = fill_categorical(stream.mask[:, 0], stream.viseme, "hold")
         seen = np.flatnonzero(stream.mask[:, 0].cumsum() > 0)
