@@ -245,6 +245,17 @@ def test_fap1_viseme_to_oculus_and_rhubarb(tmp_path):
     assert [c["value"] for c in cues] == ["X", "D", "F"] and cues[-1]["end"] == 0.12
 
 
+def test_low_level_vowel_is_a_viseme_mixture():
+    oc = load_rig("oculus")
+    st = FapStream.empty(2)
+    for j in np.flatnonzero(oc.matrix[10]):                  # 40 % of aa's low-level FAPs (highlevel.toml)
+        st.set_fap(int(j) + 1, np.array([0.0, 0.4]) * oc.matrix[10, j])
+    w = stream_to_curves(st, oc).weights
+    assert w[0, 0] == pytest.approx(1.0, abs=1e-3)
+    assert w[1, 10] == pytest.approx(0.4, abs=0.02) and w[1, 0] == pytest.approx(0.6, abs=0.02)
+    assert np.delete(w[1], [0, 10]).max() < 0.02
+
+
 def test_viseme_timelines_to_faps(tmp_path):
     oc = load_rig("oculus")
     az = tmp_path / "az.json"

@@ -100,7 +100,8 @@ def faps_to_weights(rig: Rig, faps: np.ndarray, shapes: np.ndarray | None = None
         return out
     a = (rig.matrix[use][:, cols] / c).T                    # (n, S') shape-relative FAP columns
     k = a.shape[1]
-    blocks = [a, np.sqrt(LAM_WEIGHTS) * np.eye(k)] + ([SIMPLEX_WEIGHT * np.ones((1, k))] if simplex else [])
+    ridge = np.sqrt(LAM_WEIGHTS) * np.diag(np.any(a != 0, axis=0).astype(float))   # not on sil (empty row)
+    blocks = [a, ridge] + ([SIMPLEX_WEIGHT * np.ones((1, k))] if simplex else [])
     a_full = np.vstack(blocks)
     tail = np.zeros(k + simplex)
     if simplex:
