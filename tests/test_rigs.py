@@ -114,6 +114,29 @@ def test_hand_built_capture_gives_known_faps(tmp_path):
         assert np.abs(got - exp).max() <= 0.5, (t, np.flatnonzero(np.abs(got - exp) > 0.5) + 1)
 
 
+def test_live_link_face_header(tmp_path):
+    from mpeg4fa.rigs import read_arkit
+    from mpeg4fa.rigs.capture import LIVE_LINK_NAMES
+
+    header = ["Timecode", "BlendShapeCount", *LIVE_LINK_NAMES, *ARKIT_ANGLES]
+    text = ",".join(header) + "\n" + "00:00:00:00.000,61," + ",".join(["0.25"] * 52 + ["0"] * 9) + "\n"
+    p = tmp_path / "llf.csv"
+    p.write_text(text)
+    c = read_arkit(p)
+    assert LIVE_LINK_NAMES[17] == "JawOpen" and c.present.all() and np.all(c.weights == 0.25)
+    p.write_text(text.replace("Timecode,", "Timecode,jawOpen,", 1).replace("000,61,", "000,0.5,61,", 1))
+    with pytest.raises(mpeg4fa.errors.ParseError, match="duplicate column 'JawOpen'"):
+        read_arkit(p)
+    st = FapStream.empty(1)
+    st.set_fap(3, 100.0)
+    write_fap(st, tmp_path / "s.fap")
+    run("retarget", tmp_path / "s.fap", "-o", tmp_path / "s.csv", "--to", "arkit")
+    assert (tmp_path / "s.csv").read_text().startswith("Timecode,BlendShapeCount,EyeBlinkLeft,EyeLookDownLeft,")
+    from mpeg4fa.rigs.capture import format_timecode
+
+    assert format_timecode(1.9, 60) == "00:00:01:54.000"        # hypothesis found 53.000 (0.9 × 60 < 54)
+
+
 def test_bounds_move_what_is_left_to_other_faps():
     rig = load_rig("arkit")
     w = np.zeros((1, 52))

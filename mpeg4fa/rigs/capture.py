@@ -24,6 +24,8 @@ from .mapping import ARKIT_ANGLES, ARKIT_NAMES
 
 #: frame rate of Live Link Face timecodes (HH:MM:SS:FF.fff counts frames of the capture's rate)
 LIVE_LINK_FPS = 60.0
+#: the shape names as Live Link Face's CSV header writes them (first letter capitalised)
+LIVE_LINK_NAMES: tuple[str, ...] = tuple(n[0].upper() + n[1:] for n in ARKIT_NAMES)
 _TC = re.compile(r"^(\d+):(\d\d):(\d\d)[:;](\d+(?:\.\d+)?)$")
 
 
@@ -63,14 +65,15 @@ def parse_timecode(text: str, fps: float) -> float | None:
 
 
 def format_timecode(t: float, fps: float) -> str:
-    """``HH:MM:SS:FF.fff`` for ``t`` seconds at ``fps`` frames per second."""
-    whole = math.floor(t + 1e-9)
-    frames = (t - whole) * fps
-    if frames >= fps - 5e-4:
-        whole, frames = whole + 1, 0.0
+    """``HH:MM:SS:FF.fff`` for ``t`` seconds at ``fps`` frames per second (thousandths of a frame)."""
+    whole = math.floor(t)
+    milli = int(round((t - whole) * fps * 1000.0))        # thousandths of a frame within the second
+    if milli >= int(round(fps * 1000.0)):
+        whole, milli = whole + 1, 0
+    frames, frac = divmod(milli, 1000)
     h, rem = divmod(int(whole), 3600)
     mi, s = divmod(rem, 60)
-    return f"{h:02d}:{mi:02d}:{s:02d}:{int(frames):02d}.{int(round((frames - int(frames)) * 1000)) % 1000:03d}"
+    return f"{h:02d}:{mi:02d}:{s:02d}:{frames:02d}.{frac:03d}"
 
 
 class _Checker:
@@ -137,8 +140,9 @@ def read_arkit(path: str | Path, *, lenient: bool = False, fps: float = LIVE_LIN
 
 def parse_arkit_csv(text: str, source: str = "<csv>", *, lenient: bool = False,
                     fps: float = LIVE_LINK_FPS) -> Curves:
-    """Live Link Face CSV: ``Timecode,BlendShapeCount,<52 shapes>,<9 angles>`` (columns in any order; shapes
-    or angles left out read as 0).  Timecodes ``HH:MM:SS:FF.fff`` at ``fps`` or plain seconds; times start at
+    """Live Link Face CSV: ``Timecode,BlendShapeCount,<52 shapes>,<9 angles>`` (columns in any order; shape
+    names as ARKit (``eyeBlinkLeft``) or Live Link Face (``EyeBlinkLeft``) spell them; shapes or angles left
+    out read as 0).  Timecodes ``HH:MM:SS:FF.fff`` at ``fps`` or plain seconds; times start at
     the first row's (0 s)."""
     lines = text.splitlines()
     rows = [(k + 1, ln) for k, ln in enumerate(lines) if ln.strip()]
@@ -147,17 +151,20 @@ def parse_arkit_csv(text: str, source: str = "<csv>", *, lenient: bool = False,
     hline, header = rows[0]
     cells = header.split(",")
     starts = np.concatenate([[0], np.cumsum([len(c) + 1 for c in cells])[:-1]]) + 1
-    known = {"Timecode", "BlendShapeCount", *ARKIT_NAMES, *ARKIT_ANGLES}
+    # Live Link Face writes the shapes capitalised (EyeBlinkLeft), ARKit's API does not (eyeBlinkLeft): both read
+    known = {"Timecode": "Timecode", "BlendShapeCount": "BlendShapeCount",
+             **{n: n for n in (*ARKIT_NAMES, *ARKIT_ANGLES)}, **dict(zip(LIVE_LINK_NAMES, ARKIT_NAMES))}
     col_of: dict[str, int] = {}
     for k, c in enumerate(cells):
-        name = c.strip()
-        if name not in known:
-            close = [n for n in known if n.lower() == name.lower()]
+        written = c.strip()
+        name = known.get(written)
+        if name is None:
+            close = [n for n in known if n.lower() == written.lower()]
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ParseError(f"unknown column {name!r}{hint}", source=source, line=hline, col=int(starts[k]),
-                             snippet=header)
+            raise ParseError(f"unknown column {written!r}{hint}", source=source, line=hline,
+                             col=int(starts[k]), snippet=header)
         if name in col_of:
-            raise ParseError(f"duplicate column {name!r} (also field {col_of[name] + 1})", source=source,
+            raise ParseError(f"duplicate column {written!r} (also field {col_of[name] + 1})", source=source,
                              line=hline, col=int(starts[k]), snippet=header)
         col_of[name] = k
     if "Timecode" not in col_of:
@@ -343,11 +350,12 @@ def _num(v: float) -> str:
 
 
 def write_arkit_csv(curves: Curves, path: str | Path, fps: float = LIVE_LINK_FPS) -> None:
-    """Live Link Face CSV: ``Timecode,BlendShapeCount`` (52 + 9 = 61), the 52 shapes, the 9 angles.
+    """Live Link Face CSV: ``Timecode,BlendShapeCount`` (52 + 9 = 61), the 52 shapes (capitalised as Live Link
+    Face writes them: ``EyeBlinkLeft``), the 9 angles.
     Timecodes count frames of :data:`LIVE_LINK_FPS` (what Live Link Face and our reader assume) with the
     fraction of a frame after the point, whatever the stream's rate; ``fps`` is unused (kept for symmetry)."""
     with atomic_open(path) as f:
-        f.write(",".join(["Timecode", "BlendShapeCount", *ARKIT_NAMES, *ARKIT_ANGLES]) + "\n")
+        f.write(",".join(["Timecode", "BlendShapeCount", *LIVE_LINK_NAMES, *ARKIT_ANGLES]) + "\n")
         n = len(ARKIT_NAMES) + len(ARKIT_ANGLES)
         for t in range(curves.n_frames):
             vals = [_num(float(x)) for x in curves.weights[t]] + [_num(float(x)) for x in curves.angles[t]]
