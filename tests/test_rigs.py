@@ -145,7 +145,7 @@ def test_bounds_move_what_is_left_to_other_faps():
 
     f = weights_to_faps(rig, w)[0]
     assert f[18] <= spec.fap(19).documented_range[1] + 1e-6                  # close_t_l_eyelid ≤ 1080
-    assert 1024 + 120 > 1080                                                  # the plain sum would break it
+    assert 1024 + 120 > 1080                                  # the plain sum would break the D10 range
     assert f[20] > 96 + 300                                                   # the lower lid takes the rest
 
 
@@ -253,7 +253,7 @@ def test_fap1_viseme_to_oculus_and_rhubarb(tmp_path):
     st.mask[:, 0] = True
     st.viseme[0] = (0, 0, 0, 0)
     st.viseme[1] = (10, 0, 63, 0)            # aa, full
-    st.viseme[2] = (1, 14, 21, 0)            # PP 1/3, ou 2/3
+    st.viseme[2] = (1, 14, 21, 0)            # PP 21/63, ou (63 - 21)/63 (D5)
     fap = tmp_path / "v.fap"
     write_fap(st, fap)
     run("retarget", fap, "-o", tmp_path / "v.json", "--to", "oculus")
