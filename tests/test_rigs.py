@@ -476,3 +476,12 @@ def test_json_capture_fuzz_never_crashes():
             parse_arkit_json(b.decode("utf-8", "replace"), "fuzz.json")
         except mpeg4fa.errors.ParseError:
             pass
+
+
+def test_docs_table_matches_the_mapping():
+    """docs/rigs.md's ARKit table lists each shape's FAP values as facedefs/rigs/arkit.toml has them."""
+    text = (ROOT / "docs" / "rigs.md").read_text(encoding="utf-8")
+    for s, name in enumerate(ARKIT_NAMES):
+        r = row(name)
+        cells = ", ".join(f"{j + 1} {spec.fap(j + 1).name} {r[j]:+g}" for j in np.flatnonzero(r))
+        assert f"| {s + 1} | `{name}` | {cells} |" in text, name
