@@ -26,6 +26,7 @@ nav:
   - Importers: importers.md
   - Conformance: conformance.md
   - Visual prosody: prosody.md
+  - Rig bridges: rigs.md
   - Performance: performance.md
   - Testing: testing.md
 exclude_docs: |
