@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from mpeg4fa import spec
-from mpeg4fa.errors import UnsupportedError
+from mpeg4fa.errors import ParseError, UnsupportedError
 from mpeg4fa.scene import (Limits, Node, Scene, expand_protos, load, nodespec, parse, proto_body, save,
-                           scenes_equal, summary, write)
+                           scenes_equal, to_bifs, summary, write)
 from mpeg4fa.scene.nodes import SFImage
 
 H = "#VRML V2.0 utf8\n"
@@ -235,7 +235,10 @@ def test_load_gzip_and_save(tmp_path):
     save(s, tmp_path / "again.wrl.gz")
     assert (tmp_path / "again.wrl.gz").read_bytes() == raw
     back = load(out)
-    assert scenes_equal(s, back)
+    assert scenes_equal(to_bifs(s), back)  # written in the BIFS-typed form (D18 rule 3)
+    (tmp_path / "x").mkdir()
+    save(s, tmp_path / "x" / "faithful.wrl.gz", bifs=False)
+    assert scenes_equal(s, load(tmp_path / "x" / "faithful.wrl.gz"))
     # gzip detected by magic bytes, whatever the name
     (tmp_path / "plain.wrl").write_bytes(gzip.compress(D9_SCENE.encode()))
     assert scenes_equal(s, load(tmp_path / "plain.wrl"))
@@ -245,7 +248,7 @@ def test_load_gzip_and_save(tmp_path):
     save(s, tmp_path / "f.wrl")
     assert (tmp_path / "f.wrl").read_text().startswith("#VRML V2.0 utf8\n")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["again.wrl.gz", "f.bt", "f.wrl", "face.wrl.gz",
-                                                          "plain.wrl"]
+                                                          "plain.wrl", "x"]
 
 
 def test_writer_floats_bit_exact_and_generated_defs():
@@ -324,11 +327,16 @@ def test_writer_uses_interface_order():
     assert text.index("center") < text.index("children") < text.index("translation")
 
 
-def test_strict_bifs_warns_on_ifs_face_scene_graph_node():
+def test_d18_ifs_face_scene_graph_node_warns_and_strict_bifs_refuses():
     text = H + "FaceDefMesh { faceSceneGraphNode IndexedFaceSet { } }"
-    assert parse(text).diagnostics == []
-    d = parse(text, strict_bifs=True).diagnostics
-    assert len(d) == 1 and "SF3DNode" in d[0].message and (d[0].line, d[0].col) == (2, 34)
+    d = parse(text, "face.wrl").diagnostics
+    assert [(x.code, x.severity, x.line, x.col) for x in d] == [("BIF001", "warning", 2, 34)]
+    assert str(d[0]) == ("face.wrl:2:34: warning: IndexedFaceSet is not an SF3DNode "
+                         "(FaceDefMesh.faceSceneGraphNode; write the Shape)")
+    with pytest.raises(ParseError) as e:
+        parse(text, "face.wrl", strict_bifs=True)
+    assert str(e.value).startswith("face.wrl:2:34: IndexedFaceSet is not an SF3DNode")
+    assert parse(H + "FaceDefMesh { faceSceneGraphNode Shape { } }", strict_bifs=True).diagnostics == []
 
 
 def test_exporter_style_def_names():

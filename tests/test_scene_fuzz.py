@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mpeg4fa.errors import Mpeg4faError
-from mpeg4fa.scene import Node, Scene, nodespec, parse, scenes_equal, write
+from mpeg4fa.scene import Node, Scene, ndt, nodespec, parse, scenes_equal, to_bifs, write
 from mpeg4fa.scene._fuzz import FUZZ_LIMITS, fuzz_once, mutate, seeds
 
 SEEDS = seeds()
@@ -72,10 +72,8 @@ def scenes(draw):
         chosen = draw(st.lists(st.sampled_from(writable), unique_by=lambda f: f.name, max_size=5)) if writable else []
         node = Node(ntype)
         for spec in chosen:
-            if spec.type in ("SFNode", "MFNode"):
-                want = nodespec.FACE_NDTS.get("SF" + spec.ndt[2:] if spec.ndt and spec.ndt.startswith("MF")
-                                              else spec.ndt or "")
-                cands = [p for p in pool if want is None or p.type == want]
+            if spec.type in ("SFNode", "MFNode"):  # node data types respected (D18)
+                cands = [p for p in pool if ndt.check(ntype, spec.name, p.type) is None]
                 if spec.type == "SFNode":
                     node.fields[spec.name] = draw(st.sampled_from(cands)) if cands and draw(st.booleans()) else None
                 else:
@@ -101,13 +99,17 @@ def _shared(scene: Scene) -> bool:
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenes(), st.sampled_from(["vrml", "bt"]))
 def test_write_parse_round_trip(scene, fmt):
-    text = write(scene, fmt)
+    text = write(scene, fmt, bifs=False)
     back = parse(text, format=fmt)
     assert scenes_equal(scene, back, names=False)
     # parse(write(parse(x))) == parse(x), and the text is a fixed point
-    again = parse(write(back, fmt), format=fmt)
+    again = parse(write(back, fmt, bifs=False), format=fmt)
     assert scenes_equal(back, again)
-    assert write(again, fmt) == write(back, fmt)
+    assert write(again, fmt, bifs=False) == write(back, fmt, bifs=False)
+    # the BIFS-typed form (D18): reads back as to_bifs(scene), is a fixed point and has no NDT warning
+    typed = parse(write(scene, fmt), format=fmt)
+    assert scenes_equal(to_bifs(scene, fmt), typed, names=False)
+    assert write(typed, fmt) == write(to_bifs(scene, fmt), fmt)
 
 
 def _value_rng(rng: np.random.Generator, spec: nodespec.FieldSpec):
@@ -147,17 +149,21 @@ def test_every_field_of_every_node_round_trips(ntype):
         if not spec.has_value:
             continue
         if spec.type in ("SFNode", "MFNode"):
-            want = nodespec.FACE_NDTS.get("SF" + spec.ndt[2:] if spec.ndt and spec.ndt.startswith("MF")
-                                          else spec.ndt or "")
-            child = Node(want) if want else leaf
+            want = ndt.sample_type(ntype, spec.name)
+            child = leaf if want == "Group" else Node(want)
             node.fields[spec.name] = child if spec.type == "SFNode" else [child, child]
         else:
             node.fields[spec.name] = _value_rng(rng, spec)
     scene = Scene([node])
     for fmt in ("vrml", "bt"):
-        back = parse(write(scene, fmt), format=fmt)
+        back = parse(write(scene, fmt, bifs=False), format=fmt)
         assert scenes_equal(scene, back, names=False)
         assert set(back.roots[0].fields) == set(node.fields)
+        # the BIFS-typed form (D18 rule 3) reads back as to_bifs of the scene, with no node-type finding
+        typed = parse(write(scene, fmt), format=fmt)
+        assert scenes_equal(to_bifs(scene, fmt), typed, names=False)
+        if fmt == "vrml" or "SF3DNode" in ndt.ndts_of(ntype):  # (in BT the top node sits in an OrderedGroup)
+            assert not [d for d in typed.diagnostics if d.code == "BIF001"]
 
 
 @settings(max_examples=300, deadline=None)

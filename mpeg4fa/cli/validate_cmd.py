@@ -16,9 +16,11 @@ from ._common import echo_json
 @click.option("--ignore", default=None, help="Drop these codes or prefixes.")
 @click.option("--no-motion", is_flag=True, help="Skip the decode-based motion checks (MOT*).")
 @click.option("--face", default=None, help="DEF name of the Face to check (D9).")
+@click.option("--strict-bifs", is_flag=True,
+              help="BIFS as GPAC reads it: node-type findings and D17 aliases are errors, one top node in BT (D18).")
 @click.option("--list-codes", is_flag=True, help="List every finding code and exit.")
 @click.option("--info/--no-info", "show_info", default=False, help="Show info-level findings in text output.")
-def validate(scene, stream, as_json, strict, select, ignore, no_motion, face, list_codes, show_info) -> None:
+def validate(scene, stream, as_json, strict, select, ignore, no_motion, face, strict_bifs, list_codes, show_info) -> None:
     """Check face model SCENE (the default model when omitted) for authoring problems.
 
     Exit status: 0 clean, 1 warnings under --strict, 2 errors.
@@ -37,7 +39,8 @@ def validate(scene, stream, as_json, strict, select, ignore, no_motion, face, li
         from ..model import default_model_path
 
         scene = str(default_model_path())
-    findings = run(scene, stream=stream, select=select, ignore=ignore, motion=not no_motion, face=face)
+    findings = run(scene, stream=stream, select=select, ignore=ignore, motion=not no_motion, face=face,
+                   strict_bifs=strict_bifs)
     if as_json:
         echo_json([f.as_dict() for f in findings])
     else:

@@ -158,6 +158,30 @@ def _per_vertex(values: np.ndarray, index: np.ndarray, coord_index: np.ndarray, 
     return out
 
 
+def mesh_target(fdm: Node, source: str) -> Node:
+    """The IndexedFaceSet whose coord points a FaceDefMesh moves (D2, D18 rule 2): ``faceSceneGraphNode`` is
+    (a) that IndexedFaceSet or (b) a Shape whose geometry is it (the BIFS-typed form); both decode alike.
+    ValidationError at the field otherwise, or when the IndexedFaceSet has no coord."""
+    target = fdm.fields.get("faceSceneGraphNode")
+    ifs = target
+    if target is not None and target.type == "Shape":
+        ifs = target.fields.get("geometry")
+        if ifs is None or ifs.type != "IndexedFaceSet":
+            what = "no geometry" if ifs is None else f"a {ifs.type} geometry"
+            raise _pos_err(fdm, "faceSceneGraphNode", f"FaceDefMesh.faceSceneGraphNode is a Shape with {what}; "
+                           "it must be a Shape whose geometry is an IndexedFaceSet, or that IndexedFaceSet "
+                           "(D2, D18)", source)
+    elif target is None or target.type != "IndexedFaceSet":
+        what = "NULL" if target is None else f"a {target.type}"
+        raise _pos_err(fdm, "faceSceneGraphNode", f"FaceDefMesh.faceSceneGraphNode is {what}; it must be a Shape "
+                       "whose geometry is an IndexedFaceSet, or that IndexedFaceSet (D2, D18)", source)
+    if ifs.fields.get("coord") is None:
+        raise _pos_err(fdm, "faceSceneGraphNode", "FaceDefMesh.faceSceneGraphNode is an IndexedFaceSet without "
+                       "coord (D2)" if ifs is target else "FaceDefMesh.faceSceneGraphNode is a Shape whose "
+                       "IndexedFaceSet has no coord (D2, D18)", source)
+    return ifs
+
+
 def find_face(scene: Scene, face: str | None) -> Node:
     """The Face node used for decoding (D9): the first in depth-first order, or the one DEF'd ``face``;
     ValidationError when there is none."""
@@ -368,14 +392,7 @@ class FaceModel:
             self.tables.append(info)
             label = _tab.table_label(fap_id, info.select)
             for mi, fdm in enumerate(tnode.fields.get("faceDefMesh", [])):
-                target = fdm.fields.get("faceSceneGraphNode")
-                if target is None or target.type != "IndexedFaceSet":
-                    what = "NULL" if target is None else f"a {target.type}"
-                    raise _pos_err(fdm, "faceSceneGraphNode", f"FaceDefMesh.faceSceneGraphNode is {what}; it must "
-                                   "be an IndexedFaceSet (D2)", src)
-                if target.fields.get("coord") is None:
-                    raise _pos_err(fdm, "faceSceneGraphNode", "FaceDefMesh.faceSceneGraphNode is an "
-                                   "IndexedFaceSet without coord (D2)", src)
+                target = mesh_target(fdm, src)
                 if id(target) not in ifs_coord:
                     raise _pos_err(fdm, "faceSceneGraphNode", "FaceDefMesh.faceSceneGraphNode is not reachable "
                                    "from fdp.faceSceneGraph (D2, D9)", src)

@@ -7,7 +7,8 @@ Pipeline::
 Public API:
 
 - :func:`parse` (text), :func:`load` (file; gzip by magic; UTF-8), :class:`Limits`;
-- :func:`write` (``"vrml"`` or ``"bt"``), :func:`save` (format from the suffix; atomic; ``.gz`` with mtime 0);
+- :func:`write` (``"vrml"`` or ``"bt"``), :func:`save` (format from the suffix; atomic; ``.gz`` with mtime 0),
+  both in the BIFS-typed form of D18 by default (:func:`to_bifs`; :mod:`~mpeg4fa.scene.ndt` node data types);
 - :func:`scenes_equal` (structural, with sharing), :func:`expand_protos` / :func:`proto_body`;
 - :func:`summary` (what ``mpeg4fa info`` prints);
 - :mod:`~mpeg4fa.scene.nodespec` (the node-spec table), :mod:`~mpeg4fa.scene.nodes` (data model).
@@ -21,8 +22,9 @@ from .graph import expand_protos, proto_body, scenes_equal
 from .reader import load, parse
 from .summary import summary
 from .writer import save, write
+from .bifs import to_bifs
 
 __all__ = [
     "Node", "Route", "Scene", "SFImage", "SourcePos", "Limits", "IsRef", "ProtoDecl", "ScriptInterface",
-    "parse", "load", "write", "save", "scenes_equal", "expand_protos", "proto_body", "summary",
+    "parse", "load", "write", "save", "to_bifs", "scenes_equal", "expand_protos", "proto_body", "summary",
 ]

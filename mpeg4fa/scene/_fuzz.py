@@ -46,6 +46,7 @@ def every_node_text(seed: int = 0) -> str:
     import numpy as np
 
     from . import nodespec
+    from .ndt import sample_type
     from .nodes import Node, Scene, SFImage
     from .writer import write
 
@@ -59,9 +60,8 @@ def every_node_text(seed: int = 0) -> str:
                 continue
             t = spec.type
             if t in ("SFNode", "MFNode"):
-                ndt = spec.ndt or ""
-                want = nodespec.FACE_NDTS.get("SF" + ndt[2:] if ndt.startswith("MF") else ndt)
-                child = Node(want) if want else leaf
+                want = sample_type(ntype, spec.name)  # a node of the field's NDT (D18)
+                child = leaf if want == "Group" else Node(want)
                 value = child if t == "SFNode" else [child]
             elif t == "SFBool":
                 value = bool(rng.integers(2))
@@ -84,7 +84,7 @@ def every_node_text(seed: int = 0) -> str:
                     value = value.reshape(-1, n)
             node.fields[spec.name] = value
         roots.append(node)
-    return write(Scene(roots))
+    return write(Scene(roots), bifs=False)
 
 
 def seeds() -> list[str]:
@@ -143,7 +143,7 @@ def fuzz_once(text: str) -> BaseException | None:
         from .graph import scenes_equal
         from .writer import write
 
-        again = parse(write(scene, scene.format), "rt.wrl", format=scene.format,
+        again = parse(write(scene, scene.format, bifs=False), "rt.wrl", format=scene.format,
                       limits=Limits(max_depth=64, max_nodes=10_000, max_expanded_nodes=100_000,
                                     max_bytes=1 << 24))
         if not scenes_equal(scene, again, names=False):

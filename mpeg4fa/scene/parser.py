@@ -29,7 +29,8 @@ from ..errors import Diagnostic, LimitError, ParseError, UnsupportedError, Valid
 from . import nodespec
 from .lexer import WORD, Lexer, describe, short
 from .nodes import Node, Route, Scene, SFImage, SourcePos
-from .nodespec import ARITY, FACE_NDTS, FIELD_ALIASES, FIELD_TYPES, FieldSpec
+from . import ndt as _ndt
+from .nodespec import ARITY, FIELD_ALIASES, FIELD_TYPES, FieldSpec
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,9 @@ class ProtoDecl:
     external: bool = False
     urls: list[str] = field(default_factory=list)
     pos: SourcePos | None = None
+    #: interface field → the built-in (node type, field) pairs its value reaches through ``IS`` (nested PROTOs
+    #: followed), so that node types are checked on instance values too (D18, issue #29)
+    bindings: dict[str, list[tuple[str, str]]] = field(default_factory=dict)
 
     def base_type(self) -> str | None:
         """Node type of the first body node, seen through nested PROTOs (None for EXTERNPROTO)."""
@@ -517,6 +521,24 @@ class Parser:
                            f"{spec.type}", tp)
         node.fields[spec.name] = IsRef(target, self.sp(tp))
         node.field_pos[spec.name] = self.sp(vp)
+        if spec.type in ("SFNode", "MFNode"):
+            self._bind(decl, target, node, spec, tp)
+
+    def _bind(self, decl: ProtoDecl, target: str, node: Node, spec: FieldSpec, tp: int) -> None:
+        """Record where PROTO field ``target`` reaches through IS and check its default there (D18, #29)."""
+        if node.proto is None:
+            new = [(node.type, spec.name)]
+        elif isinstance(node.proto, ProtoDecl):
+            new = list(node.proto.bindings.get(spec.name, []))
+        else:  # a Script's own field: untyped
+            return
+        decl.bindings.setdefault(target, []).extend(new)
+        default = decl.fields[target].default
+        for child in default if isinstance(default, list) else [default]:
+            if isinstance(child, Node):
+                off = self._offset(child.pos) if child.pos is not None else tp
+                for owner, fname in new:
+                    self._check_one(owner, fname, child, off, f" (default of PROTO {decl.name} field {target})")
 
     def _check_bounds(self, node: Node, spec: FieldSpec, value: Any, vp: int) -> None:
         lo, hi = spec.bounds  # type: ignore[misc]
@@ -537,10 +559,6 @@ class Parser:
             child = yield self._g_node(scope, allow_null=True)
             if child is not None:
                 self._check_ndt(spec, child, p, parent)
-                if self.strict_bifs and spec.name == "faceSceneGraphNode" and child.type == "IndexedFaceSet":
-                    self.warn("faceSceneGraphNode is an IndexedFaceSet: accepted (D9), but the field is "
-                              "SF3DNode and GPAC's BIFS encoder refuses it (use the Shape or a Transform)", p,
-                              "strict-bifs")
             return child
         if ftype == "MFNode":
             p = lx.skip()
@@ -569,18 +587,34 @@ class Parser:
         return self._plain_value(ftype, what)
 
     def _check_ndt(self, spec: FieldSpec, child: Node, pos: int, parent: Node | None) -> None:
-        ndt = spec.ndt
-        if ndt is None:
+        """Node data types (D18, issue #29): a built-in field checks its own NDT; a PROTO instance's field
+        checks every built-in field its value reaches through IS."""
+        if parent is None:
             return
-        want = FACE_NDTS.get("SF" + ndt[2:] if ndt.startswith("MF") else ndt)
-        if want is None:
-            return
+        if parent.proto is None:
+            self._check_one(parent.type, spec.name, child, pos)
+        elif isinstance(parent.proto, ProtoDecl):
+            for owner, fname in parent.proto.bindings.get(spec.name, ()):
+                self._check_one(owner, fname, child, pos, f" (through IS {spec.name} of PROTO {parent.type})")
+
+    def _check_one(self, owner: str, fname: str, child: Node, pos: int, via: str = "") -> None:
         got = child.type
         if isinstance(child.proto, ProtoDecl):
-            got = child.proto.base_type() or want  # EXTERNPROTO: trust the author
-        if got != want:
-            owner = parent.type if parent is not None else "node"
-            raise self.err(f"{owner}.{spec.name} needs a {want} node, found {child.type}", pos)
+            base = child.proto.base_type()
+            if base is None:
+                return  # EXTERNPROTO: trust the author
+            got = base
+        verdict = _ndt.check(owner, fname, got)
+        if verdict is None:
+            return
+        severity, msg = verdict
+        if got != child.type:
+            msg = msg.replace(f"found {got}", f"found {child.type} (a {got})") if severity == "error" else \
+                f"{child.type} (a {got}) " + msg[len(got) + 1:]
+        msg += via
+        if severity == "error" or self.strict_bifs:
+            raise self.err(msg, pos)
+        self.warn(msg, pos, _ndt.CODE)
 
     def _plain_value(self, ftype: str, what: str) -> Any:
         lx = self.lx

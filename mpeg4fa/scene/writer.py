@@ -8,7 +8,10 @@ Output rules:
   faceDefTables before faceSceneGraph as in MPEG4-FBA.md §5.2); FAP fields use the GPAC names;
 - floats are written with ``repr`` (shortest text that reads back bit-exactly), minus a trailing ``.0``;
   integers as integers; non-finite values are refused (D10);
-- PROTO/EXTERNPROTO declarations are written first, then the roots, then the ROUTEs.
+- PROTO/EXTERNPROTO declarations are written first, then the roots, then the ROUTEs;
+- ``bifs=True`` (the default, D18 rule 3) writes the BIFS-typed form of :func:`mpeg4fa.scene.bifs.to_bifs`:
+  FaceDefMesh targets as Shapes, geometry in SF3DNode fields wrapped in a Shape, and in BT one OrderedGroup
+  at the top; ``bifs=False`` writes the scene exactly as it is (``parse(write(s, bifs=False))`` equals ``s``).
 """
 
 from __future__ import annotations
@@ -287,13 +290,19 @@ def _format_plain(t: str, v: Any, indent: str, what: str) -> str:
     return _fmt_array(arr, t == "MFInt32", n, indent)
 
 
-def write(scene: Scene, format: str = "vrml") -> str:
+def write(scene: Scene, format: str = "vrml", *, bifs: bool = True) -> str:
     """Scene → canonical VRML97 (``"vrml"``, with the ``#VRML V2.0 utf8`` header) or BT (``"bt"``) text.
 
-    ``parse(write(s))`` equals ``s`` (:func:`mpeg4fa.scene.scenes_equal`).  Iterative: any nesting depth.
+    ``bifs=True`` (default): the BIFS-typed form of D18 rule 3 (:func:`~mpeg4fa.scene.bifs.to_bifs`), which
+    decodes exactly as the input; ``bifs=False``: the scene as it is, and ``parse(write(s, bifs=False))``
+    equals ``s`` (:func:`mpeg4fa.scene.scenes_equal`).  Iterative: any nesting depth.
     """
     if format not in ("vrml", "bt"):
         raise ValidationError(f"unknown scene output format {format!r} (expected 'vrml' or 'bt')")
+    if bifs:
+        from .bifs import to_bifs
+
+        scene = to_bifs(scene, format)
     w = _Writer(format)
     if format == "vrml":
         w.out.append("#VRML V2.0 utf8\n")
@@ -314,10 +323,11 @@ def format_for_path(path: str | os.PathLike) -> tuple[str, bool]:
                           "or pass format=)")
 
 
-def save(scene: Scene, path: str | os.PathLike, format: str | None = None) -> None:
-    """Write ``scene`` to ``path`` atomically (``mpeg4fa._io``); ``.gz`` output has mtime 0 (deterministic)."""
+def save(scene: Scene, path: str | os.PathLike, format: str | None = None, *, bifs: bool = True) -> None:
+    """Write ``scene`` to ``path`` atomically (``mpeg4fa._io``); ``.gz`` output has mtime 0 (deterministic).
+    ``bifs`` as :func:`write` (default: the BIFS-typed form, D18)."""
     fmt, gz = format_for_path(path) if format is None else (format, str(path).lower().endswith(".gz"))
-    text = write(scene, fmt)
+    text = write(scene, fmt, bifs=bifs)
     data = text.encode("utf-8")
     with atomic_open(path, "wb") as f:
         if gz:

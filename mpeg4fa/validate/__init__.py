@@ -34,25 +34,34 @@ def _error_finding(code: str, exc: Mpeg4faError, source: str) -> Finding:
 
 
 def validate(scene: Any, *, stream: Any = None, select: Any = None, ignore: Any = None, motion: bool = True,
-             face: str | None = None) -> list[Finding]:
+             face: str | None = None, strict_bifs: bool = False) -> list[Finding]:
     """Validate a face model.
 
     scene: a path (``.wrl``, ``.wrl.gz``, ``.bt``) or a parsed :class:`~mpeg4fa.scene.nodes.Scene`.
     stream: optional path or :class:`~mpeg4fa.fap.FapStream` to check against the model (STR*).
     select / ignore: code prefixes (``"FDP,MOT003"``) to keep / drop.  motion: run the MOT* decode checks.
+    strict_bifs: D17 aliases are errors (SYN001), node-type findings BIF001 are errors, and a BT scene must
+    have one Group/OrderedGroup at the top (BIF002) — the D18 form GPAC's MP4Box accepts.
     """
     from ..scene.nodes import Scene
 
     src = str(scene) if not isinstance(scene, Scene) else scene.source
     col = Collector(src, _codes(select), _codes(ignore))
     if not isinstance(scene, Scene):
-        from ..scene import load
+        loaded = _load(Path(scene), src, strict_bifs, col)
+        if loaded is None:
+            return _sorted(col.findings)
+        scene = loaded
+    else:
+        _bifs_findings(scene, strict_bifs, col)
+    if scene.protos:
+        from ..scene import expand_protos
 
         try:
-            scene = load(Path(scene))
+            scene = expand_protos(scene)
         except ParseError as exc:
             col.findings.append(_error_finding("SYN001", exc, src))
-            return col.findings
+            return _sorted(col.findings)
     from . import scene_checks as S
 
     face_node = S.find_face(scene, face)
@@ -86,6 +95,51 @@ def validate(scene: Any, *, stream: Any = None, select: Any = None, ignore: Any 
 
         check_stream(model, stream, col)
     return _sorted(col.findings)
+
+
+def _load(path: Path, src: str, strict_bifs: bool, col: Collector) -> Any:
+    """Read the scene; under ``strict_bifs`` every node-type violation is reported (BIF001 errors), not only
+    the first one the strict reader stops at."""
+    from ..scene import load
+
+    try:
+        scene = load(path, strict_bifs=strict_bifs)
+    except ParseError as exc:
+        if not strict_bifs:
+            col.findings.append(_error_finding("SYN001", exc, src))
+            return None
+        try:
+            lenient = load(path)
+        except ParseError:
+            col.findings.append(_error_finding("SYN001", exc, src))
+            return None
+        ndt = [d for d in lenient.diagnostics if d.code == "BIF001"]
+        if not any((d.line, d.col) == (getattr(exc, "lineno", None), getattr(exc, "colno", None)) for d in ndt):
+            col.findings.append(_error_finding("SYN001", exc, src))
+        _bifs_findings(lenient, True, col)
+        return None
+    _bifs_findings(scene, strict_bifs, col)
+    return scene
+
+
+def _bifs_findings(scene: Any, strict_bifs: bool, col: Collector) -> None:
+    """BIF001 from the reader's node-type diagnostics (D18 rule 1); BIF002 for a BT top level that is not one
+    SFTopNode (D18 rule 3, only under ``strict_bifs``)."""
+    from ..scene import ndt
+
+    severity = "error" if strict_bifs else None
+    for d in scene.diagnostics:
+        if d.code == ndt.CODE:
+            col.findings.append(Finding(ndt.CODE, severity or CODES[ndt.CODE].severity, d.message,
+                                        d.source or scene.source, d.line, d.col))
+    if strict_bifs and scene.format == "bt":
+        roots = scene.roots
+        if len(roots) != 1 or "SFTopNode" not in ndt.ndts_of(roots[0].type):
+            what = f"{len(roots)} top-level nodes" if len(roots) != 1 else f"a {roots[0].type} at the top"
+            pos = roots[1].pos if len(roots) > 1 else (roots[0].pos if roots else None)
+            col.add("BIF002", f"the BT scene has {what}; GPAC needs one Group or OrderedGroup holding the scene "
+                    "(D18; mpeg4fa scene convert --bifs writes it)", pos)
+    col.findings[:] = [f for f in col.findings if col.wants(f.code)]
 
 
 def _any_motion(col: Collector) -> bool:

@@ -19,6 +19,9 @@ _TABLE = [
     # syntax / types (the scene parser)
     ("SYN001", ERROR, "the scene does not parse (syntax, node or field type, value count, limits)"),
     ("SYN002", ERROR, "no Face node, or the Face has no FDP"),
+    # BIFS node types (D18)
+    ("BIF001", WARNING, "a node outside its field's BIFS node data type (D18 rule 1); an error with --strict-bifs"),
+    ("BIF002", ERROR, "with --strict-bifs: a BT scene whose top level is not one Group or OrderedGroup (D18)"),
     # FDP feature points and FAPU (D1, D12)
     ("FDP001", WARNING, "featurePointsCoord has fewer than 84 points (missing ones are named)"),
     ("FDP002", ERROR, "featurePointsCoord has more than 84 points"),

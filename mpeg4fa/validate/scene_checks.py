@@ -179,10 +179,15 @@ def _check_mesh_table(mesh: Node, graph_ids: set[int], col: Collector) -> None:
     borders = np.asarray(mesh.get("intervalBorders"), dtype=np.int64)
     ci = np.asarray(mesh.get("coordIndex"), dtype=np.int64)
     disp = np.asarray(mesh.get("displacements"), dtype=np.float64).reshape(-1, 3)
+    shape = None
+    if target is not None and target.type == "Shape":  # the BIFS-typed form (D18 rule 2)
+        shape, target = target, target.get("geometry")
     if target is None or target.type != "IndexedFaceSet" or target.get("coord") is None:
         what = "NULL" if target is None else target.type
-        col.add("TAB007", f"FaceDefMesh faceSceneGraphNode is {what}; expected an IndexedFaceSet with a coord "
-                "(D2)", mesh.where("faceSceneGraphNode"))
+        if shape is not None:
+            what = f"a Shape with {'no geometry' if target is None else what + ' geometry'}"
+        col.add("TAB007", f"FaceDefMesh faceSceneGraphNode is {what}; expected a Shape whose geometry is an "
+                "IndexedFaceSet with a coord, or that IndexedFaceSet (D2, D18)", mesh.where("faceSceneGraphNode"))
         n_points = None
     else:
         n_points = len(coord_points(target))
