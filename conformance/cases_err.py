@@ -110,8 +110,10 @@ err("d10_err_nan_scene", "D10", "a non-finite number in a scene", txt, OK_STREAM
 
 def strict_scene():
     m = Mesh("Lips", [(float(i), 0.0, 0.0) for i in range(4)], [[0, 1, 2]])
-    return one_face([line_table(10, m, 0, (0, 0.001, 0))], shapes(m),
-                    fap_node=FapNode({10: 40}, names={10: "raise_b_lip_lm"}))
+    sc = one_face([line_table(10, m, 0, (0, 0.001, 0))], shapes(m),
+                  fap_node=FapNode({10: 40}, names={10: "raise_b_lip_lm"}))
+    sc.bifs = True  # strict_bifs also refuses the IndexedFaceSet form of faceSceneGraphNode (D18)
+    return sc
 
 
 err("d17_err_strict_bifs", "D17", "strict_bifs=True: the alias raise_b_lip_lm is an unknown FAP field",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from .build import IRISD, MNS, Case, fp, one_face, shapes, strip, stream, tri
@@ -240,7 +241,8 @@ case("d17_texture_coords_alias", "D17", "FDP.textureCoords (IM1 spelling) is acc
               fdp_extra="textureCoords TextureCoordinate { point [ 0 0, 1 0, 1 1 ] }"),
      stream(25, [(0, {4: 1024})]), covers=["D17", "field:FDP.textureCoords"], hand=[(0, 0, 0, (0.0, -0.3, 0.0))])
 case("d17_strict_bifs_gpac_names", "D17", "strict_bifs=True accepts the GPAC names",
-     fapnode_face(FapNode({6: 30, 10: 40})), None, options={"strict_bifs": True}, covers=["D17", "opt:strict_bifs"])
+     dataclasses.replace(fapnode_face(FapNode({6: 30, 10: 40})), bifs=True), None, options={"strict_bifs": True},
+     covers=["D17", "opt:strict_bifs", "D18"])
 case("d17_stream_overrides_node", "D17", "with a stream, the scene's FAP node is ignored (warning)",
      fapnode_face(FapNode({3: 512})), stream(25, [(0, {6: 100}), (1, {})]), covers=["D17"],
      hand=[(0, 0, 0, (0.0, 0.0, 0.0))])

@@ -44,9 +44,14 @@ def vec(v) -> str:
 
 
 class _SceneWriter:
-    def __init__(self) -> None:
+    def __init__(self, bifs: bool = False) -> None:
         self.defined: set[int] = set()
         self.lines: list[str] = []
+        #: D18 form: Shapes get DEF names; FaceDefMesh names the Shape (the first one of its mesh)
+        self.bifs = bifs
+        self.shape_names: dict[int, str] = {}
+        self.shape_of: dict[int, Shape] = {}
+        self.shape_counts: dict[str, int] = {}
 
     def w(self, depth: int, text: str) -> None:
         self.lines.append("  " * depth + text)
@@ -67,7 +72,15 @@ class _SceneWriter:
 
     def child(self, c: Child, depth: int, prefix: str = "") -> None:
         if isinstance(c, Shape):
-            self.w(depth, prefix + "Shape {")
+            if self.bifs:
+                name = self.shape_names[id(c)]
+                if id(c) in self.defined:
+                    self.w(depth, f"{prefix}USE {name}")
+                    return
+                self.defined.add(id(c))
+                self.w(depth, f"{prefix}DEF {name} Shape {{")
+            else:
+                self.w(depth, prefix + "Shape {")
             if c.material:
                 self.w(depth + 1, "appearance Appearance { material Material { diffuseColor 0.8 0.6 0.5 } }")
             self.ifs(c.mesh, depth + 1, "geometry ")
@@ -113,7 +126,11 @@ class _SceneWriter:
                 self.w(depth + 2, "faceDefMesh [")
                 for e in t.meshes:
                     self.w(depth + 3, "FaceDefMesh {")
-                    self.ifs(e.mesh, depth + 4, "faceSceneGraphNode ")
+                    shape = self.shape_of.get(id(e.mesh)) if self.bifs else None
+                    if shape is not None:
+                        self.child(shape, depth + 4, "faceSceneGraphNode ")
+                    else:
+                        self.ifs(e.mesh, depth + 4, "faceSceneGraphNode ")
                     self.w(depth + 4, "intervalBorders [ " + " ".join(str(b) for b in e.borders) + " ]")
                     self.w(depth + 4, "coordIndex [ " + " ".join(str(i) for i in e.indices) + " ]")
                     self.w(depth + 4, "displacements [ " + ", ".join(vec(d) for d in e.displacements) + " ]")
@@ -160,7 +177,27 @@ class _SceneWriter:
             self.w(depth + 1, f"{n.names.get(fap, names[fap])} {num(n.low[fap])}")
         self.w(depth, "}")
 
+    def name_shapes(self, f: Face) -> None:
+        """D18 form: a DEF name for every Shape of the graph (mesh name + "Shape", numbered when a mesh has
+        several Shapes) and the first Shape (document order) of each mesh."""
+        stack: list = list(reversed(f.graph))
+        used = self.shape_counts
+        while stack:
+            c = stack.pop()
+            if isinstance(c, Shape):
+                if id(c) in self.shape_names:
+                    continue
+                base = c.mesh.name + "Shape"
+                k = used.get(base, 0)
+                used[base] = k + 1
+                self.shape_names[id(c)] = base if k == 0 else f"{base}{k + 1}"
+                self.shape_of.setdefault(id(c.mesh), c)
+            elif isinstance(c, (Group, Xf)):
+                stack.extend(reversed(c.children))
+
     def face(self, f: Face, depth: int) -> None:
+        if self.bifs:
+            self.name_shapes(f)
         self.w(depth, f"DEF {f.def_name} Face {{" if f.def_name else "Face {")
         self.w(depth + 1, "fdp FDP {")
         if f.feature_points is not None:
@@ -186,11 +223,14 @@ class _SceneWriter:
 
 def scene_text(scene: Scene) -> str:
     """The scene as VRML97 (``#VRML V2.0 utf8``) or BT text, LF line ends."""
-    sw = _SceneWriter()
+    sw = _SceneWriter(scene.bifs)
     if scene.fmt == "vrml":
         sw.lines.append("#VRML V2.0 utf8")
     if scene.header_comment:
         sw.lines.append("# " + scene.header_comment)
+    top = scene.bifs and scene.fmt == "bt"  # D18 rule 3: one OrderedGroup at the top of BT
+    if top:
+        sw.lines.append("OrderedGroup { children [")
     depth = 0
     if scene.wrap is not None:
         x = scene.wrap
@@ -203,6 +243,8 @@ def scene_text(scene: Scene) -> str:
     if scene.wrap is not None:
         sw.w(1, "]")
         sw.w(0, "}")
+    if top:
+        sw.lines.append("] }")
     return "\n".join(sw.lines) + "\n"
 
 

@@ -127,12 +127,16 @@ class Scene:
     """A whole scene file: Face nodes in document order, optionally wrapped in a Transform (ignored, D9).
 
     fmt: "vrml" (``#VRML V2.0 utf8`` header, scene.wrl) or "bt" (no header, scene.bt).
+    bifs: write the BIFS-typed form of D18 (form (b) of rule 2 and rule 3) instead of the IndexedFaceSet form.
     """
 
     faces: list[Face]
     wrap: Xf | None = None
     fmt: str = "vrml"
     header_comment: str = ""
+    #: the BIFS-typed form (D18): every Shape DEF'd, FaceDefMesh names the Shape of its IndexedFaceSet, and a
+    #: BT scene's top level is one OrderedGroup
+    bifs: bool = False
 
 
 @dataclass(eq=False)

@@ -57,7 +57,10 @@ def test_sizes_and_validity(full, small):
     for t in small.find("FaceDefTables"):
         for m in t.get("faceDefMesh"):
             ci = np.asarray(m.get("coordIndex"))
-            npts = len(m.get("faceSceneGraphNode").get("coord").get("point"))
+            target = m.get("faceSceneGraphNode")
+            if target.type == "Shape":  # the BIFS-typed form (D18)
+                target = target.get("geometry")
+            npts = len(target.get("coord").get("point"))
             assert ci.size == 0 or (ci.min() >= 0 and ci.max() < npts and len(np.unique(ci)) == len(ci))
             assert len(m.get("displacements")) == len(ci) * (len(m.get("intervalBorders")) - 1)
     skin = _skin(small)

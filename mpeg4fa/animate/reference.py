@@ -214,7 +214,10 @@ def reference_decode(scene, stream, *, unmasked="hold", beyond="extrapolate", ta
             s_mesh = 1.0 if (f <= 2 or table_units == "model") else unit_of[units]
             s_tr = 1.0 if (f <= 2 or transform_units == "model") else unit_of[units]
             for fdm in tab.fields.get("faceDefMesh", []):
-                coord = fdm.fields["faceSceneGraphNode"].fields["coord"]
+                target = fdm.fields["faceSceneGraphNode"]
+                if target.type == "Shape":  # D18 rule 2: the Shape's IndexedFaceSet
+                    target = target.fields["geometry"]
+                coord = target.fields["coord"]
                 borders = [float(x) for x in fdm.fields["intervalBorders"]]
                 idx = [int(x) for x in fdm.fields["coordIndex"]]
                 D = fdm.fields["displacements"]

@@ -125,7 +125,10 @@ def simplify_scene(scene: Scene, target: int, uv: bool = False) -> Scene:
     # remap tables that target this IndexedFaceSet
     for tab in fdp.get("faceDefTables") or []:
         for fdm in tab.get("faceDefMesh") or []:
-            if fdm.get("faceSceneGraphNode") is not skin:
+            target = fdm.get("faceSceneGraphNode")
+            if target is not None and target.type == "Shape":  # the BIFS-typed form (D18 rule 2)
+                target = target.get("geometry")
+            if target is not skin:
                 continue
             borders = np.asarray(fdm.get("intervalBorders"), np.int64)
             n_int = max(len(borders) - 1, 1)

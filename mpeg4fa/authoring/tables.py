@@ -63,6 +63,7 @@ class TableBuilder:
         for f in range(3, 69):
             self.effects[f] = self.eff.build(recipes[f])
         self.ifs: dict[str, Node] = {}
+        self.shapes: dict[str, Node] = {}
         self.transforms: dict[str, Node] = {}
         self._build_graph()
 
@@ -86,7 +87,10 @@ class TableBuilder:
     def _shape(self, part) -> Node:
         mat = Node("Material", {"diffuseColor": np.asarray(part.diffuse, float),
                                 "specularColor": np.array([0.12, 0.12, 0.12]), "shininess": 0.15})
-        return Node("Shape", {"appearance": Node("Appearance", {"material": mat}), "geometry": self.ifs[part.name]})
+        shape = Node("Shape", {"appearance": Node("Appearance", {"material": mat}), "geometry": self.ifs[part.name]},
+                     def_name=part.name + "Shape")
+        self.shapes[part.name] = shape  # what FaceDefMesh names: the BIFS-typed form (D18 rule 3)
+        return shape
 
     def _build_graph(self) -> None:
         rig = self.rig
@@ -137,7 +141,7 @@ class TableBuilder:
             idx, D = sample_mesh(m.traj, m.index, e.borders, unit)
             if len(idx) == 0:
                 continue
-            meshes.append(Node("FaceDefMesh", {"faceSceneGraphNode": self.ifs[m.part],
+            meshes.append(Node("FaceDefMesh", {"faceSceneGraphNode": self.shapes[m.part],
                                                "intervalBorders": np.asarray(e.borders, np.int64),
                                                "coordIndex": idx, "displacements": D}))
         return Node("FaceDefTables", {"fapID": f, "faceDefMesh": meshes,
@@ -193,7 +197,7 @@ class TableBuilder:
             keep = np.abs(d).max(axis=1) >= NEGLIGIBLE
             if not keep.any():
                 continue
-            meshes.append(Node("FaceDefMesh", {"faceSceneGraphNode": self.ifs[part],
+            meshes.append(Node("FaceDefMesh", {"faceSceneGraphNode": self.shapes[part],
                                                "intervalBorders": np.array([0, 63], np.int64),
                                                "coordIndex": idx[keep], "displacements": _round(d[keep] / 63.0)}))
         tr_entries = []
