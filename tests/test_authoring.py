@@ -221,6 +221,10 @@ def test_cli_author_and_simplify(tmp_path, head):
     assert main(["simplify", str(out), "--target", "3000", "-o", str(small), "--uv"]) == 0
     from mpeg4fa.scene import load
 
+    from mpeg4fa.validate import validate
+
+    for p in (out, small):  # written in the BIFS-typed form: no node-type finding under --strict-bifs (D18)
+        assert not [f for f in validate(p, strict_bifs=True, motion=False) if f.code.startswith(("BIF", "SYN"))]
     sc = load(small)
     ifs = sc.find("IndexedFaceSet")[0]
     assert len(ifs.get("coord").get("point")) <= 3300

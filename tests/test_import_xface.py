@@ -86,6 +86,12 @@ def test_whole_import_residual(tmp_path):
     assert model.has_table(3) and model.has_table(4) and model.has_table(17) and model.has_table(31)
     for values in ({3: 512}, {4: -300, 17: 200}, {31: 150, 3: -100}):
         assert residual(imp, values) < 1e-4  # float32 decode output vs float64 direct evaluation
+    from mpeg4fa.scene import save
+    from mpeg4fa.validate import validate
+
+    save(imp.scene, tmp_path / "imported.wrl")  # what `mpeg4fa import xface` writes: BIFS-typed (D18)
+    assert not [f for f in validate(tmp_path / "imported.wrl", strict_bifs=True, motion=False)
+                if f.code.startswith(("BIF", "SYN"))]
     # an independent check of the model: FAP 3 = 512 drops the chin vertex (weight 1, w = 1 at the point) by
     # 512 × MNS0 / 1024 = 7.5 units
     chin = int(np.argmin(np.hypot(V[:, 0], V[:, 1] + 40)))
