@@ -488,3 +488,14 @@ def test_scene_convert_vrml_bt_gz_and_bifs(tmp_path):
     assert not (tmp_path / "x.bt").exists()
     r = run(str(src), str(tmp_path / "x.txt"))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "x.txt").exists()
+
+
+def test_scene_built_in_code_with_a_wrong_node_type_is_a_validation_error():
+    tc = Node("TextureCoordinate", {"point": np.zeros((3, 2))})
+    ifs = Node("IndexedFaceSet", {"coord": tc, "coordIndex": np.array([0, 1, 2, -1])})
+    fdp = Node("FDP", {"faceSceneGraph": [Node("Shape", {"geometry": ifs})]})
+    with pytest.raises(ValidationError, match="IndexedFaceSet.coord needs a Coordinate node, found TextureCoordinate"):
+        FaceModel.from_scene(Scene([Node("Face", {"fdp": fdp})]))
+    fdp = Node("FDP", {"featurePointsCoord": tc})
+    with pytest.raises(ValidationError, match="featurePointsCoord needs a Coordinate node"):
+        FaceModel.from_scene(Scene([Node("Face", {"fdp": fdp})]))

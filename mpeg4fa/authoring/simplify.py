@@ -66,7 +66,12 @@ def simplify_scene(scene: Scene, target: int, uv: bool = False) -> Scene:
 
     if target < 4:
         raise ValidationError(f"--target {target} is too small (at least 4 vertices)")
-    sc = copy.deepcopy(scene)
+    if scene.protos:  # PROTOs for the Face, FDP or tables: work on the expanded copy (issue #29)
+        from ..scene import expand_protos
+
+        sc = expand_protos(scene)
+    else:
+        sc = copy.deepcopy(scene)
     fdp = _face_fdp(sc)
     ifs_list = [n for n in _graph_ifs(fdp) if n.get("coord") is not None]
     if not ifs_list:

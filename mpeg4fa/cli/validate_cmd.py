@@ -20,7 +20,8 @@ from ._common import echo_json
               help="BIFS as GPAC reads it: node-type findings and D17 aliases are errors, one top node in BT (D18).")
 @click.option("--list-codes", is_flag=True, help="List every finding code and exit.")
 @click.option("--info/--no-info", "show_info", default=False, help="Show info-level findings in text output.")
-def validate(scene, stream, as_json, strict, select, ignore, no_motion, face, strict_bifs, list_codes, show_info) -> None:
+def validate(scene, stream, as_json, strict, select, ignore, no_motion, face, strict_bifs, list_codes,
+             show_info) -> None:
     """Check face model SCENE (the default model when omitted) for authoring problems.
 
     Exit status: 0 clean, 1 warnings under --strict, 2 errors.

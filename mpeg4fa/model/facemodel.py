@@ -337,6 +337,11 @@ class FaceModel:
         if coord is None:
             self.skipped.append(f"IndexedFaceSet {name} has no coord: not output")
             return
+        for fname, want in (("coord", "Coordinate"), ("texCoord", "TextureCoordinate"), ("color", "Color")):
+            v = ifs.fields.get(fname)
+            if v is not None and (not isinstance(v, Node) or v.type != want):  # a scene built in code (D18)
+                got = v.type if isinstance(v, Node) else type(v).__name__
+                raise _pos_err(ifs, fname, f"IndexedFaceSet.{fname} needs a {want} node, found {got}", self.source)
         if id(coord) not in coord_ids:
             pts = np.asarray(coord.fields.get("point", np.zeros((0, 3))), dtype=np.float64).reshape(-1, 3)
             if not np.all(np.isfinite(pts)):

@@ -45,6 +45,10 @@ def feature_points_from_fdp(fdp: Node | None, source: str) -> tuple[np.ndarray, 
     coord = fdp.fields.get("featurePointsCoord") if fdp is not None else None
     if coord is None:
         return pts, present, None
+    if getattr(coord, "type", None) != "Coordinate":  # a scene built in code; the parser refuses it (D18)
+        src, line, col = _where(fdp, "featurePointsCoord", source)
+        raise ValidationError(f"FDP.featurePointsCoord needs a Coordinate node, found "
+                              f"{getattr(coord, 'type', type(coord).__name__)}", src, line, col)
     raw = np.asarray(coord.fields.get("point", np.zeros((0, 3))), dtype=np.float64).reshape(-1, 3)
     if raw.shape[0] > spec.N_FEATURE_POINTS:
         src, line, col = _where(coord, "point", source)

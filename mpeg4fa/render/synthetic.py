@@ -157,7 +157,7 @@ def synthetic_head_vrml(resolution: int = 24) -> str:
     disp[:, 1] = -fall[idx]
 
     def shape(m, color):
-        return (f"Shape {{ appearance Appearance {{ material Material {{ diffuseColor {_rows([color])} }} }} "
+        return (f"DEF {m.name.upper()}_SHAPE Shape {{ appearance Appearance {{ material Material {{ diffuseColor {_rows([color])} }} }} "
                 f"geometry DEF {m.name.upper()} IndexedFaceSet {{ creaseAngle 3 coord Coordinate {{ point [ "
                 f"{_rows(m.points[0])} ] }} coordIndex [ "
                 + " ".join(f"{i} {j} {k} -1" for i, j, k in m.faces.tolist()) + " ] } }")
@@ -174,7 +174,7 @@ Face {{
           {shape(mouth, MOUTH_COLOR)}
         ] }}
         fieldId 1 rotationDef 0 1 0 1 }} ] }}
-      FaceDefTables {{ fapID 3 faceDefMesh [ FaceDefMesh {{ faceSceneGraphNode USE HEAD
+      FaceDefTables {{ fapID 3 faceDefMesh [ FaceDefMesh {{ faceSceneGraphNode USE HEAD_SHAPE
         intervalBorders [ 0 1024 ] coordIndex [ {" ".join(map(str, idx.tolist()))} ]
         displacements [ {_rows(disp)} ] }} ] }}
     ]

@@ -127,11 +127,9 @@ def _bifs_findings(scene: Any, strict_bifs: bool, col: Collector) -> None:
     SFTopNode (D18 rule 3, only under ``strict_bifs``)."""
     from ..scene import ndt
 
-    severity = "error" if strict_bifs else None
     for d in scene.diagnostics:
-        if d.code == ndt.CODE:
-            col.findings.append(Finding(ndt.CODE, severity or CODES[ndt.CODE].severity, d.message,
-                                        d.source or scene.source, d.line, d.col))
+        if d.code == ndt.CODE:  # a Diagnostic has source, line and col, as a SourcePos
+            col.add(ndt.CODE, d.message, d, severity="error" if strict_bifs else None)
     if strict_bifs and scene.format == "bt":
         roots = scene.roots
         if len(roots) != 1 or "SFTopNode" not in ndt.ndts_of(roots[0].type):
@@ -139,7 +137,6 @@ def _bifs_findings(scene: Any, strict_bifs: bool, col: Collector) -> None:
             pos = roots[1].pos if len(roots) > 1 else (roots[0].pos if roots else None)
             col.add("BIF002", f"the BT scene has {what}; GPAC needs one Group or OrderedGroup holding the scene "
                     "(D18; mpeg4fa scene convert --bifs writes it)", pos)
-    col.findings[:] = [f for f in col.findings if col.wants(f.code)]
 
 
 def _any_motion(col: Collector) -> bool:
