@@ -532,7 +532,9 @@ class Parser:
             new = list(node.proto.bindings.get(spec.name, []))
         else:  # a Script's own field: untyped
             return
-        decl.bindings.setdefault(target, []).extend(new)
+        known = decl.bindings.setdefault(target, [])
+        new = [b for b in new if b not in known]
+        known.extend(new)
         default = decl.fields[target].default
         for child in default if isinstance(default, list) else [default]:
             if isinstance(child, Node):
