@@ -39,3 +39,10 @@ def convert(src: str, out: str, bifs: bool, fmt: str, scene_format: str, strict_
         for d in sc.diagnostics:
             click.echo(str(d), err=True)
     save(sc, out, format=out_fmt, bifs=bifs)
+    if not quiet and not bifs and out_fmt == "bt":
+        from ..scene import ndt
+
+        roots = sc.roots
+        if len(roots) != 1 or "SFTopNode" not in ndt.ndts_of(roots[0].type):
+            click.echo(f"{out}: note: {len(roots)} top-level node(s) and no Group/OrderedGroup holding them; "
+                       "GPAC's MP4Box needs one (write with --bifs, D18)", err=True)
