@@ -64,6 +64,7 @@ def field_ndts() -> dict[tuple[str, str], str]:
     return _tables()[2]
 
 
+@lru_cache(maxsize=512)
 def ndts_of(node_type: str) -> frozenset[str]:
     """The NDTs ``node_type`` belongs to (empty for a type BIFS v1 does not have)."""
     return frozenset(node_codes().get(node_type, {}))
@@ -93,6 +94,7 @@ def mf(ndt: str) -> str:
     return "MF" + ndt[2:]
 
 
+@lru_cache(maxsize=4096)
 def check(owner: str, field: str, node_type: str) -> tuple[str, str] | None:
     """Is a node of ``node_type`` allowed in built-in ``owner.field``?  None if so, else (severity, message)
     with severity ``"warning"`` (D18 rule 1; an error under strict_bifs) or ``"error"`` (see the module
