@@ -261,7 +261,8 @@ TEX = "TextureCoordinate { point [ 0 0, 1 0, 0 1 ] }"
     (H + f"DEF T {TEX}\n" + FACE.format(coord="USE T", tex="NULL"), "USE T"),
     # through IS: a Coordinate as texCoord, a TextureCoordinate as featurePointsCoord
     (H + "PROTO M [ field SFNode t NULL ] { IndexedFaceSet { coord Coordinate { point [ 0 0 0 ] } texCoord IS t } }\n"
-     "Face { fdp FDP { faceSceneGraph [ Shape { geometry M { t " + COORD + " } } ] } }", "Coordinate { point [ 0 0 0, "),
+     "Face { fdp FDP { faceSceneGraph [ Shape { geometry M { t " + COORD + " } } ] } }",
+     "Coordinate { point [ 0 0 0, "),
     (H + "PROTO P [ field SFNode c NULL ] { FDP { featurePointsCoord IS c } }\n"
      "Face { fdp P { c " + TEX + " } }", TEX),
     # an IS default that reaches the wrong field (issue #29's KeyError reproducer)
@@ -337,44 +338,29 @@ def test_scenes_with_protos_for_fdp_face_or_tables_work_everywhere(text, tmp_pat
     assert any(np.allclose(pts[k][0, 0], [0, -0.015, 0], atol=1e-6) for k in pts.files if pts[k].ndim == 3)
 
 
-def _wrong_types(owner: str, field: str) -> list[str]:
-    """A few node types outside the field's NDT."""
-    want = ndt.field_ndt(owner, field)
-    return [t for t in ("Coordinate", "TextureCoordinate", "IndexedFaceSet", "Group", "Material", "FDP")
-            if want not in ndt.ndts_of(t)][:3]
-
-
 def test_type_sweep_every_node_field_inline_use_and_is():
     """Every SFNode/MFNode field x a few wrong node types x inline / USE / IS: a positioned warning (BIF001,
     D18 rule 1) or a positioned ParseError — never another exception; strict_bifs makes every one an error."""
+    from mpeg4fa.scene._typesweep import sweep
+
     n = 0
-    for (owner, field), want in sorted(ndt.field_ndts().items()):
-        spec = nodespec.NODE_SPECS[owner][field]
-        if not spec.has_value:
-            continue
-        for wrong in _wrong_types(owner, field):
-            value = f"{wrong} {{ }}"
-            wrap = "[ {} ]" if spec.type == "MFNode" else "{}"
-            texts = {
-                "inline": H + f"{owner} {{ {field} {wrap.format(value)} }}",
-                "use": H + f"DEF W {value}\n{owner} {{ {field} {wrap.format('USE W')} }}",
-                "is": H + f"PROTO P [ field {spec.type} v {'[ ]' if spec.type == 'MFNode' else 'NULL'} ] "
-                          f"{{ {owner} {{ {field} IS v }} }}\nP {{ v {wrap.format(value)} }}",
-            }
-            for how, text in texts.items():
-                for strict in (False, True):
-                    n += 1
-                    try:
-                        sc = parse(text, "t.wrl", strict_bifs=strict)
-                    except ParseError as exc:
-                        assert exc.lineno is not None and exc.colno is not None, (owner, field, how)
-                        continue
-                    except Mpeg4faError:
-                        continue
-                    assert not strict and want in ndt.SOFT_NDTS, (owner, field, wrong, how)
-                    diag = [d for d in sc.diagnostics if d.code == "BIF001"]
-                    assert diag and diag[0].line is not None, (owner, field, wrong, how)
-                    summary(sc)
+    for owner, field, wrong, how, text in sweep():
+        want = ndt.field_ndt(owner, field)
+        for strict in (False, True):
+            n += 1
+            try:
+                sc = parse(text, "t.wrl", strict_bifs=strict)
+            except ParseError as exc:
+                assert exc.lineno is not None and exc.colno is not None, (owner, field, how)
+                continue
+            assert not strict and want in ndt.SOFT_NDTS, (owner, field, wrong, how)
+            diag = [d for d in sc.diagnostics if d.code == "BIF001"]
+            assert diag and diag[0].line is not None, (owner, field, wrong, how)
+            summary(sc)
+            try:  # the decoder's model too: only mpeg4fa's own errors (no reshape or key errors, issue #29)
+                FaceModel.from_scene(sc)
+            except Mpeg4faError:
+                pass
     assert n > 500
 
 
