@@ -64,7 +64,8 @@ def _token_columns(diags, stream_path) -> None:
               show_default=True, help="FAP value range checks (D10).")
 @click.option("--v20-divisor", type=float, default=1.0, show_default=True,
               help="Divide low-level values of version-2.0 .fap files (20 = VREng; D14).")
-@click.option("--strict-bifs", is_flag=True, help="FAP node fields: GPAC names only, no aliases (D17).")
+@click.option("--strict-bifs", is_flag=True, help="FAP node fields: GPAC names only, no aliases (D17); BIFS node types "
+              "enforced (D18).")
 @click.option("--displacement-order", type=click.Choice(["vertex", "interval"]), default="vertex",
               show_default=True, help="FaceDefMesh displacements layout (D2).")
 @click.option("--scene-format", type=click.Choice(["auto", "vrml", "bt"]), default="auto", show_default=True,

@@ -33,7 +33,8 @@ def _fap_info(path: str, as_json: bool) -> None:
 @click.argument("path", type=click.Path(dir_okay=False))
 @click.option("--format", "fmt", type=click.Choice(["auto", "vrml", "bt"]), default="auto", show_default=True,
               help="Scene format (D9: auto detects the '#VRML V2.0 utf8' header, else BT).")
-@click.option("--strict-bifs", is_flag=True, help="Refuse FAP/FDP field-name aliases (D17).")
+@click.option("--strict-bifs", is_flag=True,
+              help="Refuse FAP/FDP field-name aliases (D17) and nodes outside their BIFS node type (D18).")
 @json_option
 def info(path: str, fmt: str, strict_bifs: bool, as_json: bool) -> None:
     """Summarise PATH: meshes (vertices, faces), DEF names, Transforms, FDP feature points, FaceDefTables per
