@@ -27,6 +27,7 @@ nav:
   - Conformance: conformance.md
   - Visual prosody: prosody.md
   - Rig bridges: rigs.md
+  - BIFS node types: bifs.md
   - Performance: performance.md
   - Testing: testing.md
 exclude_docs: |

@@ -38,6 +38,7 @@ setup(
     package_data={
         "mpeg4fa": ["py.typed"],
         "mpeg4fa.spec.data": ["*.csv"],
+        "mpeg4fa.scene": ["*.csv"],                      # the BIFS node-data-type tables (D18)
         "mpeg4fa._models": ["*.wrl", "*.wrl.gz", "*.bt", "*.json", "*.toml", "*.md"],
         "mpeg4fa._facedefs": ["*.toml", "*.json", "*.md"],
         **{pkg: ["*.toml", "*.json", "*.md", "*.csv"] for pkg in _facedef_packages},

@@ -66,7 +66,12 @@ def simplify_scene(scene: Scene, target: int, uv: bool = False) -> Scene:
 
     if target < 4:
         raise ValidationError(f"--target {target} is too small (at least 4 vertices)")
-    sc = copy.deepcopy(scene)
+    if scene.protos:  # PROTOs for the Face, FDP or tables: work on the expanded copy (issue #29)
+        from ..scene import expand_protos
+
+        sc = expand_protos(scene)
+    else:
+        sc = copy.deepcopy(scene)
     fdp = _face_fdp(sc)
     ifs_list = [n for n in _graph_ifs(fdp) if n.get("coord") is not None]
     if not ifs_list:
@@ -125,7 +130,10 @@ def simplify_scene(scene: Scene, target: int, uv: bool = False) -> Scene:
     # remap tables that target this IndexedFaceSet
     for tab in fdp.get("faceDefTables") or []:
         for fdm in tab.get("faceDefMesh") or []:
-            if fdm.get("faceSceneGraphNode") is not skin:
+            target = fdm.get("faceSceneGraphNode")
+            if target is not None and target.type == "Shape":  # the BIFS-typed form (D18 rule 2)
+                target = target.get("geometry")
+            if target is not skin:
                 continue
             borders = np.asarray(fdm.get("intervalBorders"), np.int64)
             n_int = max(len(borders) - 1, 1)
