@@ -112,4 +112,4 @@ def test_cli_json_and_exit_status(tmp_path, capsys):
     np.savez(d / "expected.npz", **arrays)
     rc = main(["conformance", str(tmp_path)])
     text = capsys.readouterr().out
-    assert rc == 1 and "d05_viseme_blend" in text and "fail" in text and "1 cases: 0 passed, 1 failed" in text
+    assert rc == 1 and "d05_viseme_blend" in text and "fail" in text and "1 case: 0 passed, 1 failed" in text

@@ -49,7 +49,7 @@ def test_lipsync_command_writes_a_readable_fap(tmp_path, capsys):
 
     assert main(["lipsync", str(src), "-o", str(out), "--fps", "50", "--visemes"]) == 0
     back = read_fap(out)
-    assert back.mask[:, 0].all() and back.equals(lipsync(read_timings(src), fps=50, visemes=True))
+    assert back.mask[:, 0].all() and back.equals(lipsync(read_timings(src), fps=50, visemes=True).rounded())
 
 
 def test_lipsync_command_positioned_error(tmp_path, capsys):

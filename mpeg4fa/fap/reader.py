@@ -230,6 +230,7 @@ def parse_fap(text: str | bytes, source: str = "<string>", *, lenient: bool = Fa
         if text.startswith("\ufeff"):
             text = text[1:]
         data, codec = text.encode("utf-8", "surrogatepass"), "utf-8"
+        _refuse_binary(data[:4096], source)
     ctx = Context(source, lenient=lenient, range_check=range_check, force_slow=_force_slow)
     b, ends, lnos = _content_lines(_normalize(data))
     if not lnos.size:
@@ -359,6 +360,10 @@ def iter_fap(path: str | os.PathLike | IO[bytes], chunk: int = 4096, *, lenient:
             return
         if hasattr(f, "peek"):                     # a buffered file or pipe: look without consuming
             _refuse_binary(f.peek(4096)[:4096], source)
+        elif f.seekable():
+            pos = f.tell()
+            _refuse_binary(f.read(4096), source)
+            f.seek(pos)
         codec = _detect_codec(f)
         ctx = Context(source, lenient=lenient, range_check=range_check)
         header: Header | None = None

@@ -25,9 +25,14 @@ from .timings import (FORMATS, Bookmark, Timings, format_pho, format_plain, form
 
 def say(*args, **kwargs):
     """See :func:`mpeg4fa.speech.say.say` (imported lazily: it loads the espeak-ng bindings)."""
-    from .say import say as _say
+    import importlib
 
-    return _say(*args, **kwargs)
+    module = importlib.import_module(f"{__name__}.say")
+    globals()["say"] = _say_function    # loading the submodule rebinds the package's `say` to the module
+    return module.say(*args, **kwargs)
+
+
+_say_function = say
 
 
 __all__ = [
