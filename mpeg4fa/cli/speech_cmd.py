@@ -17,7 +17,8 @@ _ALPHABETS = ["auto", "ipa", "espeak", "sampa", "arpabet"]
 _fps_option = click.option("--fps", type=click.FloatRange(min=0, min_open=True), default=25.0, show_default=True,
                            help="Output frame rate.")
 _lang_option = click.option("--lang", default="en", show_default=True,
-                            help="Phoneme set (facedefs/phonemes_<lang>.toml; en, es).")
+                            help="Language: en, es (hand-written phoneme sets) or any espeak-ng language or "
+                            "voice (fr, de, ru, cmn, ...: phonemes derived from IPA).")
 
 
 def _timing_options(f):
@@ -80,8 +81,9 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
 @click.argument("text")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
               help="Output .mp4 (rendered with audio), .fap or .wav (both files are written: stream + audio).")
-@click.option("--voice", default="en", show_default=True,
-              help="Phoneme-set language (en, es) or an espeak-ng voice name (en-gb, es-419...).")
+@click.option("--lang", default=None,
+              help="Language or espeak-ng voice: en, es, fr, de, ru, en-gb, es-419, ... (default en).")
+@click.option("--voice", default=None, help="Deprecated alias of --lang.")
 @_fps_option
 @click.option("--rate", type=click.IntRange(80, 450), default=175, show_default=True, help="Words per minute.")
 @click.option("-m", "--model", "model_path", type=click.Path(dir_okay=False), default=None,
@@ -89,7 +91,7 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
               "calibrated on it (jaw compensation, neutral lip gap).")
 @click.option("--size", type=int, default=512, show_default=True, help="Video size in pixels (.mp4).")
 @json_option
-def say(text, output, voice, fps, rate, model_path, size, as_json):
+def say(text, output, lang, voice, fps, rate, model_path, size, as_json):
     """Text -> espeak-ng speech + phoneme events -> coarticulation -> FAP stream -> talking face.
 
     Emoticons :-) :-( ;-) :-D :-O become FAP 2 expression bookmarks at their word."""
@@ -102,10 +104,16 @@ def say(text, output, voice, fps, rate, model_path, size, as_json):
     if ext not in (".mp4", ".fap", ".wav"):
         raise click.BadParameter(f"output must end in .mp4, .fap or .wav, not {ext or 'nothing'!r}",
                                  param_hint="-o/--output")
+    if voice is not None:
+        click.echo("warning: --voice is deprecated; use --lang", err=True)
+    voice = lang or voice or "en"
+    from ..speech.say import voice_and_language
+
+    voice_and_language(voice)               # an unknown language fails before any model work
     model, cal = None, {}
     if ext == ".mp4" or model_path:
         model, cal = _calibrated(model_path)
-    u = run(text, voice=voice, fps=fps, rate=rate, **cal)
+    u = run(text, lang=voice, fps=fps, rate=rate, **cal)
     written = []
     if ext in (".fap", ".wav"):
         fap_p, wav_p = out.with_suffix(".fap"), out.with_suffix(".wav")

@@ -31,11 +31,13 @@ Everything is vectorised over (segment, frame) pairs inside each kernel's suppor
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ParseError
+from .ipa import is_modifier_label
 from .phonemes import Phoneme, PhonemeSet
 from .timings import TIME_TOLERANCE, Timings
 
@@ -54,6 +56,8 @@ def _ranges() -> tuple[np.ndarray, np.ndarray]:
 _RANGE_LO, _RANGE_HI = _ranges()
 #: characters of espeak-ng mnemonics that only modify the phoneme before them
 ESPEAK_MODIFIERS = frozenset(";#/-:|,'")
+#: espeak-ng's language switch marks in IPA events, e.g. "(en)"
+_LANG_SWITCH = re.compile(r"\([A-Za-z-]+\)")
 
 
 @dataclass(eq=False)
@@ -86,8 +90,10 @@ def resolve(timings: Timings, pset: PhonemeSet, alphabet: str | None = None) -> 
         ph = cache.get(lab, False)
         if ph is False:
             ph = cache[lab] = pset.lookup(lab, alpha)
-        if ph is None and alpha == "espeak" and lab and set(lab) <= ESPEAK_MODIFIERS:
-            # a bare espeak-ng modifier event (';' palatal/hiatus mark...) continues the previous phoneme
+        if ph is None and ((alpha == "espeak" and lab and set(lab) <= ESPEAK_MODIFIERS)
+                           or _LANG_SWITCH.fullmatch(lab) or (alpha in ("ipa", "espeak") and is_modifier_label(lab))):
+            # a bare espeak-ng modifier event (';' palatal/hiatus mark...), a bare IPA diacritic ('ʲ') or a
+            # language switch ("(en)" in IPA events) continues the previous phoneme
             ph = out[-1] if out else pset.pause
         if ph is None:
             line, col = timings.position(i)

@@ -21,7 +21,7 @@ from ..errors import MissingDependencyError, UnsupportedError
 from .timings import Bookmark, Timings, _espeak_timings
 
 AUDIO_OUTPUT_SYNCHRONOUS = 2
-INIT_PHONEME_EVENTS, INIT_DONT_EXIT = 0x0001, 0x8000
+INIT_PHONEME_EVENTS, INIT_PHONEME_IPA, INIT_DONT_EXIT = 0x0001, 0x0002, 0x8000
 CHARS_UTF8, SSML, ENDPAUSE = 1, 0x10, 0x1000
 POS_CHARACTER, PARAM_RATE = 1, 1
 EV_END_LIST, EV_WORD, EV_SENTENCE, EV_MARK, EV_PHONEME, EV_SAMPLERATE = 0, 1, 2, 3, 7, 8
@@ -91,10 +91,12 @@ class Speech:
         return self.samples.size / float(self.sample_rate)
 
 
-def synthesize(text: str, voice: str = "en-us", rate: int = 175, ssml: bool = False) -> Speech:
+def synthesize(text: str, voice: str = "en-us", rate: int = 175, ssml: bool = False, ipa: bool = False) -> Speech:
     """Speak ``text`` with espeak-ng voice ``voice`` at ``rate`` words per minute.
 
-    With ``ssml`` the text is SSML; ``<mark name="..."/>`` become bookmarks of the timings.
+    With ``ssml`` the text is SSML; ``<mark name="..."/>`` become bookmarks of the timings.  With ``ipa``
+    the phoneme events carry IPA names (``espeakINITIALIZE_PHONEME_IPA``; pauses become ``_``) and the
+    timings' alphabet is ``ipa``.
     """
     lib = load_library()
     samples: list[bytes] = []
@@ -111,6 +113,8 @@ def synthesize(text: str, voice: str = "en-us", rate: int = 175, ssml: bool = Fa
             if e.type == EV_PHONEME:
                 rec["type"] = "phoneme"
                 rec["phoneme"] = bytes(e.id.string).split(b"\0", 1)[0].decode("utf-8", "replace")
+                if ipa and not rec["phoneme"]:
+                    rec["phoneme"] = "_"
             elif e.type == EV_MARK:
                 rec["type"] = "mark"
                 rec["name"] = ctypes.string_at(e.id.name).decode("utf-8", "replace") if e.id.name else ""
@@ -125,7 +129,8 @@ def synthesize(text: str, voice: str = "en-us", rate: int = 175, ssml: bool = Fa
 
     cb = _CALLBACK(on_synth)
     with _LOCK:
-        sr = lib.espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 500, None, INIT_PHONEME_EVENTS | INIT_DONT_EXIT)
+        sr = lib.espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 500, None,
+                                   INIT_PHONEME_EVENTS | INIT_DONT_EXIT | (INIT_PHONEME_IPA if ipa else 0))
         if sr <= 0:
             raise MissingDependencyError(f"espeak_Initialize failed ({sr}): is the espeak-ng-data package "
                                          "installed? (apt-get install espeak-ng)")
@@ -144,7 +149,10 @@ def synthesize(text: str, voice: str = "en-us", rate: int = 175, ssml: bool = Fa
         if e["type"] == "samplerate" and e["number"]:
             sr = e["number"]
     pcm = np.frombuffer(b"".join(samples), dtype="<i2").astype(np.int16)
-    return Speech(pcm, int(sr), events, events_to_timings(events, pcm.size / float(sr)))
+    timings = events_to_timings(events, pcm.size / float(sr))
+    if ipa:
+        timings.alphabet = "ipa"
+    return Speech(pcm, int(sr), events, timings)
 
 
 def events_to_timings(events: list[dict], duration: float | None = None, source: str = "<espeak>") -> Timings:

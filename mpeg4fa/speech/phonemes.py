@@ -47,6 +47,8 @@ class Phoneme:
     targets: np.ndarray
     dominance: np.ndarray
     split: tuple[tuple[str, float], ...] = ()
+    #: the IPA description of a phoneme derived from its label (:mod:`mpeg4fa.speech.ipa`), else None
+    features: dict[str, Any] | None = None
 
     @property
     def is_vowel(self) -> bool:
@@ -98,7 +100,17 @@ class PhonemeSet:
                 self.channel_matrix[c, f - 1] += _finite(g, f"channels.{name}.gains", source)
         self.engine: dict[str, Any] = dict(data.get("engine", {}))
         self.rules: dict[str, dict[str, Any]] = {k: dict(v) for k, v in data.get("rules", {}).items()}
-        classes = data.get("classes", {})
+        from .ipa import ipa_table
+
+        classes = dict(ipa_table().get("classes", {})) | dict(data.get("classes", {}))
+        self._classes = classes
+        #: phonemes not in the table are derived from their IPA description (meta.derive_ipa, default on)
+        self.derive_ipa: bool = bool(meta.get("derive_ipa", True))
+        #: espeak-ng phoneme events of this language are IPA (sets derived from IPA) or mnemonics
+        self.events: str = str(meta.get("events", "mnemonic"))
+        self._espeak_ipa: dict[str, str] = {}
+        if meta.get("espeak_ipa_table", False):
+            self._espeak_ipa = _espeak_ipa_table()
         self.phonemes: dict[str, Phoneme] = {}
         for name, row in data.get("phonemes", {}).items():
             self.phonemes[name] = self._make_phoneme(name, row, classes, source)
@@ -118,6 +130,9 @@ class PhonemeSet:
                     key = label.upper() if a == "arpabet" else label
                     self._lookup[a].setdefault(key, ph.name)
         for label, target in data.get("espeak_map", {}).items():
+            if target not in self.phonemes and self.derive_ipa:
+                ph = self.derive(target)
+                target = ph.name if ph is not None else target
             if target not in self.phonemes:
                 raise ValidationError(f"espeak_map.{label}: unknown phoneme {target!r}", source=source)
             self._lookup["espeak"][label] = target
@@ -156,9 +171,11 @@ class PhonemeSet:
             return tuple(str(x) for x in ([v] if isinstance(v, str) else v))
 
         split = tuple((str(p), float(s)) for p, s in row.get("split", []))
+        feats = row.get("features")
         return Phoneme(name=name, cls=cls, viseme=viseme, espeak=names("espeak"), sampa=names("sampa"),
                        arpabet=names("arpabet"), ipa=names("ipa"), rounded=bool(row.get("rounded", False)),
-                       targets=targets, dominance=dominance, split=split)
+                       targets=targets, dominance=dominance, split=split,
+                       features=dict(feats) if isinstance(feats, dict) else None)
 
     def _channel(self, ch: str, where: str, source: str) -> int:
         try:
@@ -167,9 +184,9 @@ class PhonemeSet:
             raise ValidationError(f"{where}: unknown channel {ch!r} (channels: {', '.join(self.channels)})",
                                   source=source) from None
 
-    def _check_ranges(self, spec: Any) -> None:
+    def _check_ranges(self, spec: Any, phonemes: list[Phoneme] | None = None) -> None:
         """Every target, through the channel gains, must lie inside each FAP's documented range (D10)."""
-        for ph in self.phonemes.values():
+        for ph in (self.phonemes.values() if phonemes is None else phonemes):
             faps = ph.targets @ self.channel_matrix
             for f in np.flatnonzero(faps):
                 lo, hi = spec.fap(int(f) + 1).documented_range
@@ -178,14 +195,70 @@ class PhonemeSet:
                         f"phonemes.{ph.name}: targets give FAP {f + 1} = {faps[f]:g}, outside its documented "
                         f"range [{lo:g}, {hi:g}] (D10)", source=self.source)
 
+    # -- IPA derivation -----------------------------------------------------------------------------------
+    def derive(self, label: str) -> Phoneme | None:
+        """The phoneme of IPA ``label`` derived from its description (``facedefs/ipa.toml``,
+        :mod:`mpeg4fa.speech.ipa`), added to this set (with its split parts); None when ``label`` is not
+        IPA.  Labels ``ipa.toml`` lists as silence give the pause."""
+        from .. import spec
+        from .ipa import derive_rows, is_pause_label
+
+        if is_pause_label(label):
+            return self.pause
+        got = derive_rows(label, self._classes)
+        if got is None:
+            return None
+        name, rows = got
+        if name in self.phonemes:
+            self._lookup["ipa"].setdefault(label, name)
+            return self.phonemes[name]
+        new = []
+        for n, row in sorted(rows.items(), key=lambda kv: "split" in kv[1]):   # parts before the sequence
+            if n not in self.phonemes:
+                self.phonemes[n] = self._make_phoneme(n, row, self._classes, self.source)
+                new.append(self.phonemes[n])
+        self._check_ranges(spec, new)
+        for ph in new:
+            self._lookup["ipa"].setdefault(ph.name, ph.name)
+        self._lookup["ipa"].setdefault(label, name)
+        return self.phonemes[name]
+
+    def _derived(self, label: str, alphabet: str) -> Phoneme | None:
+        if not self.derive_ipa:
+            return None
+        if alphabet in ("espeak", "auto") and self._espeak_ipa:
+            stripped, suffix = label, ""
+            while len(stripped) > 1 and stripped[-1] in "~:;":
+                suffix = stripped[-1] + suffix
+                stripped = stripped[:-1]
+            key = stripped
+            while key not in self._espeak_ipa and len(key) > 1 and key[-1] in "#/-0123456789|":
+                key = key[:-1]
+            if key in self._espeak_ipa:
+                ipa = self._espeak_ipa[key] + suffix.replace("~", "\u0303").replace(";", "ʲ").replace(":", "ː")
+                ph = self.derive(ipa)
+                if ph is not None:
+                    return ph
+        if alphabet in ("ipa", "espeak", "auto"):
+            return self.derive(label)
+        return None
+
     # -- lookups ------------------------------------------------------------------------------------------
-    def lookup(self, label: str, alphabet: str = "auto") -> Phoneme | None:
+    def lookup(self, label: str, alphabet: str = "auto", derive: bool = True) -> Phoneme | None:
         """The phoneme named ``label`` in ``alphabet`` (or None).
 
         ``"auto"`` tries IPA, espeak, SAMPA, ARPAbet in that order.  ARPAbet stress digits (``AH0``) are
         stripped; espeak variant marks (trailing ``#``, ``/``, ``-``, digits) are dropped when the exact
-        mnemonic is unknown.
+        mnemonic is unknown.  With ``derive`` (and the set's ``derive_ipa``), a label no alphabet names is
+        derived from its IPA description (:meth:`derive`; espeak-ng mnemonics through
+        ``facedefs/espeak_ipa.toml`` in sets derived from IPA).
         """
+        ph = self._lookup_table(label, alphabet)
+        if ph is None and derive:
+            ph = self._derived(label, alphabet)
+        return ph
+
+    def _lookup_table(self, label: str, alphabet: str) -> Phoneme | None:
         alphabets = ALPHABETS if alphabet == "auto" else (alphabet,)
         for a in alphabets:
             if a not in self._lookup:
@@ -214,10 +287,13 @@ class PhonemeSet:
         if real and all(x.upper() == x and any(c.isalpha() for c in x) for x in real):
             order = ["arpabet"] + [a for a in order if a != "arpabet"]
         best, best_n = order[0], -1
-        for a in order:
-            n = sum(self.lookup(x, a) is not None for x in real)
-            if n > best_n:
-                best, best_n = a, n
+        for derive in (False, True):
+            for a in order:
+                n = sum(self.lookup(x, a, derive=derive) is not None for x in real)
+                if n > best_n:
+                    best, best_n = a, n
+            if best_n > 0:
+                break
         return best
 
     def name_in(self, name: str, alphabet: str) -> str:
@@ -296,8 +372,30 @@ def language_files() -> list[str]:
     return sorted(set(langs))
 
 
+@functools.lru_cache(maxsize=1)
+def _espeak_ipa_table() -> dict[str, str]:
+    data, _ = _read_toml("espeak_ipa.toml")
+    return {str(k): str(v) for k, v in data.get("map", {}).items()}
+
+
+def generic_data(lang: str = "ipa", voice: str | None = None) -> dict:
+    """Phoneme-set data for a language without a hand-written table: the channels, engine, rules and
+    classes of ``phonemes.toml``, only the pause as a phoneme; every other phoneme is derived from its IPA
+    label (``facedefs/ipa.toml``); espeak-ng events are requested in IPA."""
+    en, _ = _read_toml("phonemes.toml")
+    pause = dict(en["phonemes"]["_"])
+    return {"meta": {"language": lang, "espeak_voice": voice or lang, "derive_ipa": True, "events": "ipa",
+                     "espeak_ipa_table": True,
+                     "description": f"{lang}: phonemes derived from their IPA description (facedefs/ipa.toml)"},
+            "channels": en["channels"], "engine": en.get("engine", {}), "rules": en.get("rules", {}),
+            "classes": en.get("classes", {}), "phonemes": {"_": pause}}
+
+
 def load_phoneme_data(lang: str) -> tuple[dict, str]:
-    """The merged TOML data of language ``lang`` and its file name (``extends`` resolved)."""
+    """The merged TOML data of language ``lang`` and its file name (``extends`` resolved; ``"ipa"`` is
+    :func:`generic_data`)."""
+    if lang == "ipa":
+        return generic_data(), "ipa.toml"
     name = "phonemes.toml" if lang in ("en", "") else f"phonemes_{lang}.toml"
     data, src = _read_toml(name)
     base = data.get("extends")
@@ -314,21 +412,31 @@ def load_phoneme_data(lang: str) -> tuple[dict, str]:
 
 
 def load_phoneme_set(lang: str = "en") -> PhonemeSet:
-    """The :class:`PhonemeSet` of language ``lang`` (``"en"`` or a ``phonemes_<lang>.toml`` code).
+    """The :class:`PhonemeSet` of language ``lang``: a hand-written ``phonemes_<lang>.toml`` (``en``,
+    ``es``, per-language overrides that ``extends = "ipa"``), else — for any language espeak-ng speaks
+    (:func:`mpeg4fa.speech.languages.resolve_language`; an unknown code is an UnsupportedError listing the
+    close matches) — a set whose phonemes are derived from their IPA description.
 
-    Also accepts an espeak voice name such as ``"en-us"`` or ``"es"`` (the part before ``-`` when no file
-    matches the whole name).
+    Also accepts an espeak voice name such as ``"en-us"`` or ``"es-419"`` (the part before ``-`` when no
+    file matches the whole name).
     """
     avail = language_files()
     if lang not in avail and lang.split("-")[0] in avail:
         lang = lang.split("-")[0]
+    if lang == "ipa":
+        return _load_cached("ipa", None)
     if lang not in avail:
-        raise ValidationError(f"no phoneme set for language {lang!r} (available: {', '.join(avail)})")
-    return _load_cached(lang)
+        from .languages import resolve_language
+
+        info = resolve_language(lang)
+        return _load_cached(info.code, info.voice)
+    return _load_cached(lang, None)
 
 
-@functools.lru_cache(maxsize=16)
-def _load_cached(lang: str) -> PhonemeSet:
+@functools.lru_cache(maxsize=64)
+def _load_cached(lang: str, voice: str | None) -> PhonemeSet:
+    if voice is not None:
+        return PhonemeSet(generic_data(lang, voice), f"ipa.toml ({lang})")
     data, src = load_phoneme_data(lang)
     return PhonemeSet(data, src)
 

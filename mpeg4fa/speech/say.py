@@ -53,25 +53,33 @@ def emoticons_to_ssml(text: str) -> tuple[str, list[str]]:
 
 
 def voice_and_language(voice: str) -> tuple[str, str]:
-    """(espeak voice, phoneme-set language) for ``--voice``: a language code with a phoneme set uses that
-    set's espeak voice (``en`` -> ``en-us``); other names are espeak voices whose prefix picks the set."""
+    """(espeak voice, phoneme-set language) for ``--lang``: a language code with a hand-written phoneme
+    set uses that set's espeak voice (``en`` -> ``en-us``); an espeak voice whose prefix has one
+    (``en-gb``, ``es-419``) uses that set; any other language espeak-ng speaks uses its voice and a set
+    derived from IPA (:func:`~mpeg4fa.speech.languages.resolve_language`: an unknown name is an
+    UnsupportedError with the close matches)."""
+    from .languages import resolve_language
+
     langs = language_files()
     if voice in langs:
         return load_phoneme_set(voice).espeak_voice, voice
+    info = resolve_language(voice)
     prefix = voice.split("-")[0]
-    return voice, prefix if prefix in langs else "en"
+    return info.voice, prefix if prefix in langs else info.code
 
 
-def say(text: str, voice: str = "en", fps: float = 25.0, rate: int = 175, expressions: bool = True,
-        jaw_gain: float | None = None, press: float | None = None, calibration: dict | None = None) -> Utterance:
+def say(text: str, voice: str | None = None, fps: float = 25.0, rate: int = 175, expressions: bool = True,
+        jaw_gain: float | None = None, press: float | None = None, calibration: dict | None = None,
+        lang: str | None = None) -> Utterance:
     """Speak ``text`` and make its FAP stream (phoneme events -> coarticulation -> FAPs; emoticons ->
-    FAP 2).  ``jaw_gain``/``press``/``calibration``: closure calibration (see
-    :func:`~mpeg4fa.speech.lipsync.lipsync`).
+    FAP 2).  ``lang`` (or its older name ``voice``): a language code or espeak-ng voice (default ``en``);
+    languages without a hand-written phoneme set get IPA phoneme events and targets derived from IPA.
+    ``jaw_gain``/``press``/``calibration``: closure calibration (see :func:`~mpeg4fa.speech.lipsync.lipsync`).
     Raises MissingDependencyError when libespeak-ng is missing."""
-    espeak_voice, lang = voice_and_language(voice)
+    espeak_voice, code = voice_and_language(lang or voice or "en")
+    pset = load_phoneme_set(code) if code in language_files() else load_phoneme_set(lang or voice or "en")
     ssml, _ = emoticons_to_ssml(text)
-    speech = synthesize(ssml, voice=espeak_voice, rate=rate, ssml=True)
-    pset = load_phoneme_set(lang)
+    speech = synthesize(ssml, voice=espeak_voice, rate=rate, ssml=True, ipa=pset.events == "ipa")
     assert speech.timings is not None
     stream = lipsync(speech.timings, fps=fps, lang=pset, expressions=expressions, name="mpeg4fa-say",
                      jaw_gain=jaw_gain, press=press, calibration=calibration)
