@@ -51,7 +51,7 @@ def _summary(stream, timings) -> dict:
 
 
 @click.command("lipsync")
-@click.argument("timings", type=click.Path(exists=True, dir_okay=False))
+@click.argument("timings", metavar="TIMINGS|AUDIO", type=click.Path(exists=True, dir_okay=False))
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output .fap file.")
 @_fps_option
 @_lang_option
@@ -59,17 +59,40 @@ def _summary(stream, timings) -> dict:
 @click.option("-m", "--model", "model_path", default=None, type=click.Path(dir_okay=False),
               help="Calibrate the lip closure on this face model (jaw compensation, neutral lip gap).")
 @click.option("--visemes", is_flag=True, help="Also write FAP 1 viseme pairs (for viseme-table models).")
+@click.option("--transcript", default=None, help="Audio in: the words spoken (text or a text file): forced "
+              "alignment.  Without it: phoneme recognition (English) or the acoustic fallback.")
+@click.option("--method", type=click.Choice(["auto", "pocketsphinx", "espeak", "recognise", "fallback"]),
+              default="auto", show_default=True, help="Audio in: how the phonemes are found.")
+@click.option("--min-confidence", type=click.FloatRange(0, 1), default=0.2, show_default=True,
+              help="Audio in: alignment confidence below which the transcript is refused.")
 @json_option
-def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, as_json):
-    """Phoneme timings (plain, .pho, TextGrid, espeak/Polly/Azure JSON) -> low-level FAP stream (.fap)."""
+def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, transcript, method,
+            min_confidence, as_json):
+    """Phoneme timings (plain, .pho, TextGrid, espeak/Polly/Azure JSON) or speech audio (WAV, FLAC, OGG,
+    MP3) -> low-level FAP stream (.fap)."""
     from ..fap import write_fap
     from ..speech import lipsync as run
+    from ..speech.audio import is_audio_path
 
-    t = _read(timings, fmt, alphabet, tier)
+    extra = {}
+    if is_audio_path(timings) and fmt == "auto":
+        from ..speech.recognize import audio_timings
+
+        found = audio_timings(timings, transcript=transcript, lang=lang, method=method,
+                              min_confidence=min_confidence)
+        for d in found.diagnostics:
+            click.echo(str(d), err=True)
+        t, lang = found.timings, found.pset
+        extra = {"method": found.method, "confidence": found.confidence, "audio_s": found.audio_duration,
+                 "analysis_s": round(found.seconds, 3)}
+    else:
+        if transcript is not None:
+            raise click.BadParameter("--transcript needs an audio input", param_hint="--transcript")
+        t = _read(timings, fmt, alphabet, tier)
     cal = _calibrated(model_path)[1] if model_path else {}
     stream = run(t, fps=fps, lang=lang, visemes=visemes, **cal)
     write_fap(stream, output)
-    info = _summary(stream, t) | {"output": output}
+    info = _summary(stream, t) | {"output": output} | extra
     if as_json:
         echo_json(info)
     else:

@@ -1,0 +1,129 @@
+"""Lip sync from audio, measured where the truth is known: espeak-ng speech with its own phoneme events
+(several voices, rates and languages, generated here), against the goals of issue 23:
+
+- with a transcript: median phoneme-boundary error (goal ≤ 30 ms) — pocketsphinx forced alignment
+  (English) and DTW against espeak-ng's rendering (every language);
+- without: bilabial closure recall in English (goal ≥ 90 %) — pocketsphinx phoneme recognition alone and
+  with the acoustic closures laid over it (the ``recognise`` method) — and the language-independent
+  fallback's closure recall in every language;
+- the real-time factor (analysis seconds / audio seconds) of each path, on this CPU.
+
+The sentences here are not those the fallback's thresholds were tuned on.  The alignment renders the
+transcript with the language's default voice (en: en-us); the test audio uses other voices and rates, so
+the two signals differ in speaker and speed.
+
+Run: ``.venv/bin/python benchmarks/speech_audio.py [--quick]`` (default run < 60 s on 2 cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from mpeg4fa.quality.alignment import boundary_errors, closure_recall  # noqa: E402
+from mpeg4fa.speech import espeak, lipsync, load_phoneme_set  # noqa: E402
+from mpeg4fa.speech.audio import Audio, resample  # noqa: E402
+from mpeg4fa.speech.recognize import audio_timings, pocketsphinx_phones  # noqa: E402
+
+ENGLISH = [
+    "Bob bought a big map of Memphis before the baby woke up.",
+    "Maybe my brother will bring a bottle of pop to the bank.",
+    "Pam and Paul played a simple game by the pool in May.",
+    "The mob moved a million bamboo poles up the bumpy path.",
+]
+EN_VOICES = [("en-us", 175), ("en-gb-x-rp", 160), ("en-us-nyc", 190), ("en-gb-scotland", 150)]
+OTHER = {
+    "fr": "Mon père a mis une belle pomme bleue dans le panier.",
+    "de": "Mein Bruder baut im Sommer ein Boot am blauen Meer.",
+    "es": "Mi madre compró un pan y una manzana en el mercado.",
+    "it": "Mio padre mangia pane e burro ogni mattina a Bologna.",
+    "ru": "Мой брат пил молоко и ел бублик в парке.",
+    "pt": "Minha mãe comprou um bom pão e maçãs no mercado.",
+}
+
+
+def cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def to_audio(sp) -> Audio:
+    y = resample(sp.samples.astype(np.float32) / 32768.0, sp.sample_rate, 16000)
+    return Audio(y, 16000, "<espeak>")
+
+
+def run(quick: bool) -> None:
+    print(f"CPU: {cpu_model()} ({os.cpu_count()} logical cores), Python {platform.python_version()}")
+    en = load_phoneme_set("en")
+    sentences = ENGLISH[:2] if quick else ENGLISH
+    rows: dict[str, list] = {k: [] for k in ("ps_align", "dtw_align", "ps_rec", "recognise", "fallback")}
+    rtf: dict[str, list] = {k: [] for k in rows}
+    for text in sentences:
+        for voice, rate in EN_VOICES:
+            sp = espeak.synthesize(text, voice=voice, rate=rate)
+            a = to_audio(sp)
+            truth = sp.timings
+            for key, method in (("ps_align", "pocketsphinx"), ("dtw_align", "espeak")):
+                r = audio_timings(a, transcript=text, lang="en", method=method)
+                if r.method == method:
+                    rows[key].append(boundary_errors(r.timings, truth, en)["errors"])
+                rtf[key].append(r.seconds / a.duration)
+            t0 = time.perf_counter()
+            ps = pocketsphinx_phones(a)
+            rtf["ps_rec"].append((time.perf_counter() - t0) / a.duration)
+            rows["ps_rec"].append(closure_recall(lipsync(ps, lang=en), truth, en))
+            for key, method in (("recognise", "recognise"), ("fallback", "fallback")):
+                r = audio_timings(a, lang="en", method=method)
+                rows[key].append(closure_recall(lipsync(r.timings, lang=r.pset), truth, en))
+                rtf[key].append(r.seconds / a.duration)
+    n = len(sentences) * len(EN_VOICES)
+    print(f"English: {len(sentences)} sentences × {len(EN_VOICES)} voices ({', '.join(v for v, _ in EN_VOICES)}) = {n} utterances")
+    for key, label in (("ps_align", "pocketsphinx forced alignment"), ("dtw_align", "espeak-ng DTW alignment")):
+        e = np.concatenate(rows[key]) * 1000 if rows[key] else np.array([np.nan])
+        med = float(np.median(e))
+        print(f"  with transcript, {label:30s}: median boundary error {med:5.1f} ms (p90 {np.percentile(e, 90):5.1f} ms, "
+              f"{e.size} boundaries, {len(rows[key])}/{n} aligned), goal ≤ 30 ms: {'met' if med <= 30 else 'NOT met'}; "
+              f"RTF {np.mean(rtf[key]):.3f}")
+    for key, label in (("ps_rec", "pocketsphinx phone recognition"), ("recognise", "recognition + acoustic closures"),
+                       ("fallback", "acoustic fallback")):
+        ok = sum(r["ok"] for r in rows[key])
+        cnt = sum(r["count"] for r in rows[key])
+        closed = np.mean([r["closed_share"] for r in rows[key]])
+        goal = f", goal ≥ 90 %: {'met' if ok / cnt >= 0.9 else 'NOT met'}" if key != "ps_rec" else ""
+        print(f"  no transcript, {label:32s}: bilabial closure recall {ok}/{cnt} = {100 * ok / cnt:5.1f} %{goal} "
+              f"(lips closed {100 * closed:.0f} % of frames, pauses included); RTF {np.mean(rtf[key]):.3f}")
+    print("Other languages (voice variant +f2 at rate 150 as the audio; alignment renders the default voice at a matched rate):")
+    langs = list(OTHER)[:3] if quick else list(OTHER)
+    for lang in langs:
+        pset = load_phoneme_set(lang)
+        try:
+            sp = espeak.synthesize(OTHER[lang], voice=f"{pset.espeak_voice}+f2", rate=150, ipa=True)
+        except Exception:     # a voice without variants: the plain voice at another rate
+            sp = espeak.synthesize(OTHER[lang], voice=pset.espeak_voice, rate=150, ipa=True)
+        a = to_audio(sp)
+        r = audio_timings(a, transcript=OTHER[lang], lang=lang, method="espeak")
+        be = boundary_errors(r.timings, sp.timings, pset)
+        rf = audio_timings(a, lang=lang, method="fallback")
+        cr = closure_recall(lipsync(rf.timings, lang=pset), sp.timings, pset)
+        print(f"  {lang}: DTW alignment median boundary error {be['median_ms']:5.1f} ms ({be['matched']} boundaries, "
+              f"confidence {r.confidence:.2f}, RTF {r.seconds / a.duration:.3f}); fallback closure recall "
+              f"{cr['ok']}/{cr['count']} (RTF {rf.seconds / a.duration:.3f})")
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer sentences and languages")
+    run(ap.parse_args().quick)
