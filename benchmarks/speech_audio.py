@@ -12,7 +12,8 @@ The sentences here are not those the fallback's thresholds were tuned on.  The a
 transcript with the language's default voice (en: en-us); the test audio uses other voices and rates, so
 the two signals differ in speaker and speed.
 
-Run: ``.venv/bin/python benchmarks/speech_audio.py [--quick]`` (default run < 60 s on 2 cores).
+Run: ``.venv/bin/python benchmarks/speech_audio.py [--quick] [--matrix]`` (default run < 60 s on 2 cores;
+``--matrix`` adds the language matrix on the default model's mesh, docs/languages.md).
 """
 
 from __future__ import annotations
@@ -123,7 +124,41 @@ def run(quick: bool) -> None:
               f"{cr['ok']}/{cr['count']} (RTF {rf.seconds / a.duration:.3f})")
 
 
+def matrix() -> None:
+    """The language matrix (facedefs/languages.toml [sample]) on the default model's decoded mesh."""
+    import tomllib
+
+    from mpeg4fa._data import data_dir
+    from mpeg4fa.model import load_model
+    from mpeg4fa.quality import closure_calibration
+    from mpeg4fa.quality.articulation import articulation_summary, mesh_articulation
+    from mpeg4fa.speech.say import say
+
+    samples = tomllib.loads((data_dir("facedefs") / "languages.toml").read_text(encoding="utf-8"))["sample"]
+    model = load_model(None)
+    cal = closure_calibration(model)
+    print("Language matrix on the default model (MNS counts; closed ≤ 20, protruded ≥ 60, tucked ≥ 40):")
+    print("| language | voice | phonemes | bilabial closed | rounded protrude | labiodental tuck | jaw open / close vowels | say RTF |")
+    print("|---|---|---|---|---|---|---|---|")
+    for lang, text in samples.items():
+        t0 = time.perf_counter()
+        u = say(text, lang=lang, calibration=cal)
+        dt = time.perf_counter() - t0
+        s = articulation_summary(mesh_articulation(model, u.stream, u.speech.timings, u.phoneme_set))
+
+        def f(d):
+            return f"{d['ok']}/{d['count']}" if d["count"] else "–"
+
+        print(f"| {lang} | {u.phoneme_set.espeak_voice} | {len(u.speech.timings)} | {f(s['bilabial'])} | "
+              f"{f(s['rounded'])} | {f(s['labiodental'])} | {s['jaw_open']:.0f} / {s['jaw_close']:.0f} | "
+              f"{dt / u.speech.duration:.3f} |")
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer sentences and languages")
-    run(ap.parse_args().quick)
+    ap.add_argument("--matrix", action="store_true", help="also print the language matrix (mesh measures)")
+    args = ap.parse_args()
+    run(args.quick)
+    if args.matrix:
+        matrix()

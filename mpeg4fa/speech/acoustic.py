@@ -101,9 +101,12 @@ def features(samples: np.ndarray) -> Features:
 
 
 # -- the fallback -------------------------------------------------------------------------------------------
-#: thresholds of the fallback classifier (dB re loud speech, energy shares, Hz)
+#: thresholds of the fallback classifier (dB re loud speech, energy shares, Hz), tuned on espeak-ng English
+#: (6 sentences × 3 male voices and 2 female variants; benchmarks/speech_audio.py measures other sentences).
+#: A murmur is quiet, without frication, and either low-frequency (≥ 80 % below 400 Hz: low voices) or dark
+#: (centroid < 600 Hz: also high voices, whose harmonics lie above 400 Hz)
 FALLBACK = {"silence_db": -38.0, "gap_max_s": 0.25, "murmur_db": -6.0, "murmur_low": 0.8,
-            "murmur_high": 0.05, "fric_high": 0.35, "loud_db": -6.0, "mid_db": -12.0,
+            "murmur_high": 0.05, "murmur_centroid_hz": 600.0, "fric_high": 0.35, "loud_db": -6.0, "mid_db": -12.0,
             "front_hz": 1900.0, "back_hz": 950.0, "min_segment_s": 0.03}
 
 
@@ -113,7 +116,8 @@ def fallback_labels(f: Features, params: dict | None = None) -> list[str]:
     lab = np.full(f.db.size, "ə", dtype=object)
     sil = f.db < p["silence_db"]
     fric = ~sil & (f.high >= p["fric_high"])
-    murmur = ~sil & ~fric & (f.db < p["murmur_db"]) & (f.low >= p["murmur_low"]) & (f.high < p["murmur_high"])
+    murmur = (~sil & ~fric & (f.db < p["murmur_db"]) & (f.high < p["murmur_high"])
+              & ((f.low >= p["murmur_low"]) | (f.centroid < p["murmur_centroid_hz"])))
     vowel = ~sil & ~fric & ~murmur
     lab[vowel & (f.db >= p["loud_db"])] = "a"
     lab[vowel & (f.db < p["loud_db"]) & (f.db >= p["mid_db"])] = "ɛ"
