@@ -184,3 +184,13 @@ def test_cli_audio_in(tmp_path):
     r = subprocess.run([CLI, "lipsync", str(clip), "--method", "fallback", "-o", str(out2)],
                        capture_output=True, text=True)
     assert r.returncode == 0 and "warning: the audio is clipped" in r.stderr and out2.exists()
+
+
+def test_audio_is_told_from_timings_by_suffix_or_magic(tmp_path):
+    from mpeg4fa.speech.audio import is_audio_path
+
+    wav = tmp_path / "speech.bin"
+    sf.write(wav, tone(16000), 16000, format="WAV")
+    tg = tmp_path / "t.TextGrid"
+    tg.write_bytes("File type = \"ooTextFile\"\n".encode("utf-16"))       # starts with the BOM FF FE
+    assert is_audio_path(wav) and is_audio_path(tmp_path / "x.MP3") and not is_audio_path(tg)

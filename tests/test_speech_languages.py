@@ -239,3 +239,15 @@ def test_language_matrix_on_the_default_model_mesh(lang, default_model):
     assert s["labiodental"]["ok"] == s["labiodental"]["count"], rows
     assert s["open_vowels"] >= 2 and s["close_vowels"] >= 2
     assert s["jaw_open"] > s["jaw_close"] + 40, s
+
+
+def test_cli_say_lang_and_the_deprecated_voice(tmp_path):
+    _espeak()
+    out = tmp_path / "fr.fap"
+    r = subprocess.run([CLI, "say", "Une pomme pour maman", "--lang", "fr", "-o", str(out), "--json"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and out.exists() and out.with_suffix(".wav").exists(), r.stderr
+    assert json.loads(r.stdout)["phonemes"] >= 12 and r.stderr == ""
+    r = subprocess.run([CLI, "say", "hola", "--voice", "es", "-o", str(tmp_path / "es.fap")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and "warning: --voice is deprecated; use --lang" in r.stderr

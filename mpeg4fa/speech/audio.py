@@ -51,7 +51,8 @@ class Audio:
 
 
 def is_audio_path(path: str | os.PathLike) -> bool:
-    """True when ``path`` has an audio suffix or starts with an audio container's magic bytes."""
+    """True when ``path`` has an audio suffix or starts with an audio container's magic bytes (RIFF/WAVE,
+    fLaC, OggS, FORM/AIFF, an ID3 tag)."""
     p = Path(path)
     if p.suffix.lower() in AUDIO_SUFFIXES:
         return True
@@ -60,8 +61,9 @@ def is_audio_path(path: str | os.PathLike) -> bool:
             head = f.read(12)
     except OSError:
         return False
-    return (head[:4] in (b"RIFF", b"fLaC", b"OggS", b"FORM") or head[:3] == b"ID3"
-            or (len(head) > 1 and head[0] == 0xFF and head[1] & 0xE0 == 0xE0))
+    # (a bare MPEG frame sync is not sniffed: FF FE is also the UTF-16 byte-order mark of a TextGrid)
+    return (head[:4] == b"RIFF" and head[8:12] in (b"WAVE", b"RF64")) or head[:4] in (b"fLaC", b"OggS") \
+        or (head[:4] == b"FORM" and head[8:12] in (b"AIFF", b"AIFC")) or head[:3] == b"ID3"
 
 
 def _ffmpeg_decode(path: str, rate: int) -> np.ndarray:
