@@ -93,7 +93,10 @@ def test_synthesis_matches_the_recorded_fixture(realdata):
     assert got == want
     with wave.open(str(realdata / "speech" / "purple_plums.wav")) as w:
         assert sp.sample_rate == w.getframerate()
-        assert abs(sp.samples.size - w.getnframes()) <= w.getframerate() // 100
+        # espeak-ng's wave generator keeps state between utterances in one process (its pitch-period phase):
+        # the first synthesis of a process matches the recording to the sample, later ones drift by a few
+        # pitch periods per second (measured: up to 720 samples over these 2.1 s after other voices ran)
+        assert abs(sp.samples.size - w.getnframes()) <= w.getframerate() // 20
 
 
 @needs_espeak

@@ -10,14 +10,20 @@
   phoneme -> MPEG-4 viseme, articulatory targets and rules;
 - :func:`read_timings` / :func:`parse_timings`: plain, MBROLA .pho, TextGrid, espeak events, Polly, Azure;
 - :func:`lipsync` -> :class:`~mpeg4fa.fap.stream.FapStream`; :func:`curves` continuous curves;
-- :func:`say` (needs libespeak-ng): text (with emoticons) -> audio + stream.
+- :func:`say` (needs libespeak-ng): text (with emoticons) -> audio + stream, in any espeak-ng language
+  (phonemes derived from IPA, :mod:`mpeg4fa.speech.ipa`; :func:`resolve_language`);
+- :func:`read_audio` / :func:`audio_timings`: speech audio -> phoneme timings (forced alignment,
+  recognition, acoustic fallback).
 """
 
 from __future__ import annotations
 
+from .audio import Audio, read_audio
 from .coarticulation import Coarticulator, Segments, mouth_opening, prepare, resolve
+from .languages import resolve_language
 from .lipsync import EMOTICONS, curves, lipsync
 from .phonemes import Phoneme, PhonemeSet, language_files, load_phoneme_set
+from .recognize import AudioTimings, audio_timings
 from .timings import (FORMATS, Bookmark, Timings, format_pho, format_plain, format_textgrid, parse_azure,
                       parse_espeak_events, parse_pho, parse_plain, parse_polly, parse_textgrid, parse_timings,
                       read_timings)
@@ -35,4 +41,5 @@ __all__ = [
     "read_timings", "parse_timings", "parse_plain", "parse_pho", "parse_textgrid", "parse_espeak_events",
     "parse_polly", "parse_azure", "format_plain", "format_pho", "format_textgrid", "lipsync", "curves", "say",
     "prepare", "resolve", "Segments", "Coarticulator", "mouth_opening", "EMOTICONS",
+    "resolve_language", "Audio", "read_audio", "AudioTimings", "audio_timings",
 ]
