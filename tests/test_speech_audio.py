@@ -194,3 +194,15 @@ def test_audio_is_told_from_timings_by_suffix_or_magic(tmp_path):
     tg = tmp_path / "t.TextGrid"
     tg.write_bytes("File type = \"ooTextFile\"\n".encode("utf-16"))       # starts with the BOM FF FE
     assert is_audio_path(wav) and is_audio_path(tmp_path / "x.MP3") and not is_audio_path(tg)
+
+
+def test_noise_and_unknown_words_do_not_break_the_paths():
+    rng = np.random.default_rng(3)
+    noise = Audio((0.2 * rng.standard_normal(16000)).astype(np.float32), 16000, "<noise>")
+    for method in ("fallback", "recognise"):
+        r = audio_timings(noise, lang="en", method=method)
+        assert len(r.timings) >= 1 and r.timings.duration == pytest.approx(1.0, abs=0.02)
+    sp, a = _speech("Bob met Zorblax by the pub.", "en-us", 170)
+    r = audio_timings(a, transcript="Bob met Zorblax by the pub.", lang="en")
+    assert r.method == "espeak" and any("zorblax" in d.message for d in r.diagnostics)
+    assert boundary_errors(r.timings, sp.timings, load_phoneme_set("en"))["median_ms"] <= 30

@@ -107,10 +107,16 @@ def test_chart_order_gives_targets_in_order():
 def test_fuzz_any_label_derives_or_is_refused(label):
     """Any string of IPA pieces: a phoneme whose FAPs lie in their documented ranges (D10, checked when it
     is built), or None — never an exception."""
+    from mpeg4fa.speech.ipa import canonical
+
     ps = load_phoneme_set("ipa")
     ph = ps.lookup(label, "ipa")
     if ph is not None:
         assert np.isfinite(ph.targets).all() and (ph.dominance >= 0).all()
+    c = canonical(label)
+    if c is not None:            # round trip: the canonical spelling parses to the same segments
+        assert canonical(c) == c
+        assert [(x.base, x.features) for x in parse_label(c)] == [(x.base, x.features) for x in parse_label(label)]
 
 
 # -- languages and errors ----------------------------------------------------------------------------------
