@@ -257,3 +257,19 @@ def test_cli_say_lang_and_the_deprecated_voice(tmp_path):
     r = subprocess.run([CLI, "say", "hola", "--voice", "es", "-o", str(tmp_path / "es.fap")],
                        capture_output=True, text=True)
     assert r.returncode == 0 and "warning: --voice is deprecated; use --lang" in r.stderr
+
+
+def test_mbrola_pho_in_sampa_for_a_derived_language(tmp_path):
+    """An MBROLA .pho (SAMPA) of German — X-SAMPA through facedefs/espeak_ipa.toml [xsampa], then IPA."""
+    from mpeg4fa.quality import lipsync_quality
+    from mpeg4fa.speech import read_timings
+
+    pho = tmp_path / "t.pho"
+    pho.write_text("_ 100\npf 90\nE 80\nr\\ 60\nt 60\nS 90\n2: 160\nn 70\nm 80\nU 90\nt 60\n6 120\n_ 100\n")
+    t = read_timings(pho)
+    de = load_phoneme_set("de")
+    names = [p.name for p in __import__("mpeg4fa.speech.coarticulation", fromlist=["resolve"]).resolve(t, de)]
+    assert names[1:12] == ["pf", "ɛ", "ɹ", "t", "ʃ", "øː", "n", "m", "ʊ", "t", "ɐ"]
+    q = lipsync_quality(lipsync(t, lang="de"), t, lang="de")
+    assert q["bilabial"]["count"] == 2 and q["bilabial"]["share"] == 1.0
+    assert q["rounded"]["count"] == 2 and q["rounded"]["share"] == 1.0       # øː ʊ

@@ -109,8 +109,10 @@ class PhonemeSet:
         #: espeak-ng phoneme events of this language are IPA (sets derived from IPA) or mnemonics
         self.events: str = str(meta.get("events", "mnemonic"))
         self._espeak_ipa: dict[str, str] = {}
+        self._xsampa_ipa: dict[str, str] = {}
         if meta.get("espeak_ipa_table", False):
             self._espeak_ipa = _espeak_ipa_table()
+            self._xsampa_ipa = _espeak_ipa_table("xsampa")
         self.phonemes: dict[str, Phoneme] = {}
         for name, row in data.get("phonemes", {}).items():
             self.phonemes[name] = self._make_phoneme(name, row, classes, source)
@@ -239,6 +241,11 @@ class PhonemeSet:
                 ph = self.derive(ipa)
                 if ph is not None:
                     return ph
+        if alphabet in ("sampa", "auto") and self._xsampa_ipa:
+            ipa = _xsampa_to_ipa(label, self._xsampa_ipa)
+            ph = self.derive(ipa) if ipa is not None else None
+            if ph is not None or alphabet == "sampa":
+                return ph
         if alphabet in ("ipa", "espeak", "auto"):
             return self.derive(label)
         return None
@@ -318,6 +325,29 @@ class PhonemeSet:
         return f"PhonemeSet({self.language!r}, {len(self.phonemes)} phonemes, {len(self.channels)} channels)"
 
 
+_XSAMPA_SUFFIX = {":": "ː", "~": "\u0303", "_h": "ʰ", "_w": "ʷ", "'": "ʲ", "_j": "ʲ", "=": "\u0329"}
+
+
+def _xsampa_to_ipa(label: str, table: dict[str, str]) -> str | None:
+    """X-SAMPA ``label`` -> IPA by longest match from the left (``table``) plus suffix marks; None when a
+    piece is unknown."""
+    out, i = [], 0
+    while i < len(label):
+        for n in (3, 2, 1):
+            piece = label[i:i + n]
+            if len(piece) == n and piece in table:
+                out.append(table[piece])
+                i += n
+                break
+            if len(piece) == n and piece in _XSAMPA_SUFFIX and out:
+                out.append(_XSAMPA_SUFFIX[piece])
+                i += n
+                break
+        else:
+            return None
+    return "".join(out)
+
+
 def _finite(v: Any, where: str, source: str) -> float:
     try:
         x = float(v)
@@ -372,10 +402,11 @@ def language_files() -> list[str]:
     return sorted(set(langs))
 
 
-@functools.lru_cache(maxsize=1)
-def _espeak_ipa_table() -> dict[str, str]:
+@functools.lru_cache(maxsize=2)
+def _espeak_ipa_table(section: str = "map") -> dict[str, str]:
+    """``facedefs/espeak_ipa.toml``: espeak-ng mnemonics (``map``) or X-SAMPA (``xsampa``) -> IPA."""
     data, _ = _read_toml("espeak_ipa.toml")
-    return {str(k): str(v) for k, v in data.get("map", {}).items()}
+    return {str(k): str(v) for k, v in data.get(section, {}).items()}
 
 
 def generic_data(lang: str = "ipa", voice: str | None = None) -> dict:
