@@ -273,3 +273,21 @@ def test_mbrola_pho_in_sampa_for_a_derived_language(tmp_path):
     q = lipsync_quality(lipsync(t, lang="de"), t, lang="de")
     assert q["bilabial"]["count"] == 2 and q["bilabial"]["share"] == 1.0
     assert q["rounded"]["count"] == 2 and q["rounded"]["share"] == 1.0       # øː ʊ
+
+
+def test_espeak_ng_ipa_text_parses_into_segments():
+    """``espeak-ng -q --ipa`` output (the command-line tool) of several languages parses completely."""
+    import shutil
+
+    from mpeg4fa.speech.ipa import parse_ipa_text
+
+    if shutil.which("espeak-ng") is None:
+        optional("espeak", "the espeak-ng command is not installed")
+    for lang in ("fr", "de", "ru", "hi", "ja", "ar", "sw", "cmn-latn-pinyin"):
+        out = subprocess.run(["espeak-ng", "-q", "--ipa", "-v", lang, samples()[lang]], capture_output=True,
+                             text=True, check=True).stdout
+        words = parse_ipa_text(out)
+        assert len(words) >= 4 and all(words), lang
+    assert [s.base for s in parse_ipa_text("(en)hˈɛloʊ(fr) bɔ̃ʒˈuʁ")[1]] == ["b", "ɔ", "ʒ", "u", "ʁ"]
+    with pytest.raises(ValueError, match="not IPA"):
+        parse_ipa_text("bon@jour")

@@ -107,6 +107,28 @@ def parse_label(label: str) -> list[Segment] | None:
     return segs or None
 
 
+def parse_ipa_text(text: str) -> list[list[Segment]]:
+    """Segments of each word of an IPA transcription such as ``espeak-ng -q --ipa`` prints (words split at
+    white space; espeak-ng's language switches ``(en)`` … ``(fr)`` removed; stress and tone marks ignored).
+    A word with a non-IPA character raises ValueError naming it."""
+    import re
+
+    out = []
+    for word in re.sub(r"\([A-Za-z-]+\)", " ", text).split():
+        segs = parse_label(word)
+        if segs is None:
+            bad = next((c for c in _char_items(word) if c not in _known()), word)
+            raise ValueError(f"not IPA: {bad!r} in {word!r}")
+        out.append(segs)
+    return out
+
+
+def _known() -> set[str]:
+    tab = ipa_table()
+    return (set(tab["consonants"]) | set(tab["vowels"]) | set(tab["modifiers"]) | set(tab["ignore"]["symbols"])
+            | {":"})
+
+
 def canonical(label: str) -> str | None:
     """The label without ignored marks (stress, tones, ties): the derived phoneme's name."""
     segs = parse_label(label)
