@@ -291,3 +291,17 @@ def test_espeak_ng_ipa_text_parses_into_segments():
     assert [s.base for s in parse_ipa_text("(en)hˈɛloʊ(fr) bɔ̃ʒˈuʁ")[1]] == ["b", "ɔ", "ʒ", "u", "ʁ"]
     with pytest.raises(ValueError, match="not IPA"):
         parse_ipa_text("bon@jour")
+
+
+def test_languages_without_libespeak_come_from_the_recorded_list(monkeypatch):
+    from mpeg4fa.speech import languages
+
+    languages.known_languages.cache_clear()
+    monkeypatch.setattr(languages, "espeak_voices", lambda: ())
+    try:
+        assert languages.resolve_language("de").voice == "de"
+        assert languages.resolve_language("FR").code == "fr"          # case-insensitive
+        with pytest.raises(languages.UnknownLanguageError, match="close matches: sw"):
+            languages.resolve_language("swx")
+    finally:
+        languages.known_languages.cache_clear()
