@@ -49,7 +49,10 @@ def boundary_errors(found: Timings, truth: Timings, found_set: PhonemeSet | str 
         for k in range(blk.size):
             err.append(abs(a[blk.a + k][1] - b[blk.b + k][1]))
     e = np.asarray(err, np.float64)
-    stat = (lambda f: float(f(e)) * 1000 if e.size else float("nan"))
+
+    def stat(f) -> float:
+        return float(f(e)) * 1000 if e.size else float("nan")
+
     return {"errors": e, "median_ms": stat(np.median), "mean_ms": stat(np.mean),
             "p90_ms": stat(lambda x: np.percentile(x, 90)), "matched": int(e.size), "truth_phonemes": len(b)}
 
