@@ -28,6 +28,7 @@ nav:
   - Visual prosody: prosody.md
   - Rig bridges: rigs.md
   - BIFS node types: bifs.md
+  - Languages and audio: languages.md
   - Performance: performance.md
   - Testing: testing.md
 exclude_docs: |

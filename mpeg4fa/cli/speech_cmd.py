@@ -19,7 +19,8 @@ _ALPHABETS = ["auto", "ipa", "espeak", "sampa", "arpabet"]
 _fps_option = click.option("--fps", type=click.FloatRange(min=0, min_open=True), default=25.0, show_default=True,
                            help="Output frame rate.")
 _lang_option = click.option("--lang", default="en", show_default=True,
-                            help="Phoneme set (facedefs/phonemes_<lang>.toml; en, es).")
+                            help="Language: en, es (hand-written phoneme sets) or any espeak-ng language or "
+                            "voice (fr, de, ru, cmn, ...: phonemes derived from IPA).")
 
 
 def _timing_options(f):
@@ -52,7 +53,7 @@ def _summary(stream, timings) -> dict:
 
 
 @click.command("lipsync")
-@click.argument("timings", type=InputPath())
+@click.argument("timings", metavar="TIMINGS|AUDIO", type=InputPath())
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output .fap file.")
 @_fps_option
 @_lang_option
@@ -60,17 +61,39 @@ def _summary(stream, timings) -> dict:
 @click.option("-m", "--model", "model_path", default=None, type=click.Path(dir_okay=False),
               help="Calibrate the lip closure on this face model (jaw compensation, neutral lip gap).")
 @click.option("--visemes", is_flag=True, help="Also write FAP 1 viseme pairs (for viseme-table models).")
+@click.option("--transcript", default=None, help="Audio in: the words spoken (text or a text file): forced "
+              "alignment.  Without it: phoneme recognition (English) or the acoustic fallback.")
+@click.option("--method", type=click.Choice(["auto", "pocketsphinx", "espeak", "recognise", "fallback"]),
+              default="auto", show_default=True, help="Audio in: how the phonemes are found.")
+@click.option("--min-confidence", type=click.FloatRange(0, 1), default=0.2, show_default=True,
+              help="Audio in: alignment confidence below which the transcript is refused.")
 @prosody_option("off")
 @decimals_option
 @json_option
-def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, prosody, prosody_seed, decimals,
-            as_json):
-    """Phoneme timings (plain, .pho, TextGrid, espeak/Polly/Azure JSON) -> low-level FAP stream (.fap)."""
+def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, transcript, method,
+            min_confidence, prosody, prosody_seed, decimals, as_json):
+    """Phoneme timings (plain, .pho, TextGrid, espeak/Polly/Azure JSON) or speech audio (WAV, FLAC, OGG,
+    MP3) -> low-level FAP stream (.fap)."""
     from ..fap import write_fap
     from ..speech import lipsync as run
+    from ..speech.audio import is_audio_path
 
     pers = personality(prosody)
-    t = _read(timings, fmt, alphabet, tier)
+    extra = {}
+    if is_audio_path(timings) and fmt == "auto":
+        from ..speech.recognize import audio_timings
+
+        found = audio_timings(timings, transcript=transcript, lang=lang, method=method,
+                              min_confidence=min_confidence)
+        for d in found.diagnostics:
+            click.echo(str(d), err=True)
+        t, lang = found.timings, found.pset
+        extra = {"method": found.method, "confidence": found.confidence, "audio_s": found.audio_duration,
+                 "analysis_s": round(found.seconds, 3)}
+    else:
+        if transcript is not None:
+            raise click.BadParameter("--transcript needs an audio input", param_hint="--transcript")
+        t = _read(timings, fmt, alphabet, tier)
     if not t.labels:
         raise ValidationError("no phonemes: the timing file is empty (nothing to animate)", source=timings)
     cal = _calibrated(model_path)[1] if model_path else {}
@@ -81,7 +104,7 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
         apply_prosody(stream, from_timings(t, lang=lang), pers, prosody_seed)
     stream = finish_stream(stream, decimals)
     write_fap(stream, output)
-    info = _summary(stream, t) | {"output": output}
+    info = _summary(stream, t) | {"output": output} | extra
     if as_json:
         echo_json(info)
     else:
@@ -93,8 +116,9 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
 @click.argument("text")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
               help="Output .mp4 (rendered with audio), .fap or .wav (both files are written: stream + audio).")
-@click.option("--voice", default="en", show_default=True,
-              help="Phoneme-set language (en, es) or an espeak-ng voice name (en-gb, es-419...).")
+@click.option("--lang", default=None,
+              help="Language or espeak-ng voice: en, es, fr, de, ru, en-gb, es-419, ... (default en).")
+@click.option("--voice", default=None, help="Deprecated alias of --lang.")
 @_fps_option
 @click.option("--rate", type=click.IntRange(80, 450), default=175, show_default=True, help="Words per minute.")
 @click.option("-m", "--model", "model_path", type=click.Path(dir_okay=False), default=None,
@@ -105,7 +129,7 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
 @prosody_option("on")
 @decimals_option
 @json_option
-def say(text, output, voice, fps, rate, model_path, size, prosody, prosody_seed, decimals, as_json):
+def say(text, output, lang, voice, fps, rate, model_path, size, prosody, prosody_seed, decimals, as_json):
     """Text -> espeak-ng speech + phoneme events -> coarticulation -> FAP stream -> talking face.
 
     Emoticons :-) :-( ;-) :-D :-O become FAP 2 expression bookmarks at their word."""
@@ -125,11 +149,17 @@ def say(text, output, voice, fps, rate, model_path, size, prosody, prosody_seed,
     folder = out.parent if str(out.parent) else Path(".")
     if not folder.is_dir():
         raise ExportError(f"{out}: folder {folder} does not exist")
+    if voice is not None:
+        click.echo("warning: --voice is deprecated; use --lang", err=True)
+    voice = lang or voice or "en"
+    from ..speech.say import voice_and_language
+
+    voice_and_language(voice)               # an unknown language fails before any model work
     pers = personality(prosody)
     model, cal = None, {}
     if ext == ".mp4" or model_path:
         model, cal = _calibrated(model_path)
-    u = run(text, voice=voice, fps=fps, rate=rate, **cal)
+    u = run(text, lang=voice, fps=fps, rate=rate, **cal)
     if pers is not None:
         from ..prosody import apply_prosody, utterance_prosody
 
