@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
-SOURCES := $(shell find mpeg4fa models facedefs -type f \( -name "*.py" -o -name "*.csv" -o -name "*.toml" -o -name "*.wrl" -o -name "*.gz" -o -name "*.json" -o -name "*.c" \) 2>/dev/null) pyproject.toml setup.py
+SOURCES := $(shell find mpeg4fa models facedefs -type f \( -name "*.py" -o -name "*.csv" -o -name "*.toml" -o -name "*.wrl" -o -name "*.gz" -o -name "*.json" -o -name "*.c" -o -name "*.js" -o -name "*.css" \) 2>/dev/null) pyproject.toml setup.py tools/web/package-lock.json
 DEMO_OUT ?= demo_out
 
 .PHONY: install test demo bench model conformance-regen fuzz readme clean

@@ -4,10 +4,51 @@ The top-level ``models/`` and ``facedefs/`` folders ship inside the wheel as ``m
 ``mpeg4fa._facedefs``.  ``mpeg4fa/animate/_fill.c`` (the batch-decode kernel, loaded with ctypes: no Python
 API) is compiled when a C compiler is present; without one the install still succeeds and the decoder uses its
 numpy GEMM path (``mpeg4fa.animate.kernel.unavailable_reason()`` says why).
+
+The web player's three.js (npm ``three``, pinned in ``tools/web/package-lock.json``) is bundled into
+``mpeg4fa/web/_vendor/`` with its licence before the package files are copied (``npm ci`` when
+``tools/web/node_modules`` does not hold the pinned version, then ``npm run build``; see docs/web.md).  A build
+without npm still succeeds; ``mpeg4fa web`` then says that three.js is missing.
 """
+import json
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 from setuptools import Extension, find_packages, setup
+from setuptools.command.build_py import build_py
+
+ROOT = Path(__file__).resolve().parent
+
+
+def vendor_three() -> None:
+    """Bundle the pinned three.js into mpeg4fa/web/_vendor/ unless the bundle is newer than its inputs."""
+    web = ROOT / "tools" / "web"
+    bundle = ROOT / "mpeg4fa" / "web" / "_vendor" / "three.bundle.js"
+    inputs = [web / n for n in ("package-lock.json", "build.mjs", "entry.js")]
+    if not web.is_dir():                                   # an sdist: the bundle ships in it
+        return
+    if bundle.is_file() and all(bundle.stat().st_mtime >= p.stat().st_mtime for p in inputs if p.exists()):
+        return
+    npm = shutil.which("npm")
+    if npm is None:
+        print("warning: npm not found: the web player's three.js is not bundled (mpeg4fa web unavailable)",
+              file=sys.stderr)
+        return
+    pinned = json.loads((web / "package-lock.json").read_text())["packages"]["node_modules/three"]["version"]
+    have = web / "node_modules" / "three" / "package.json"
+    if not have.is_file() or json.loads(have.read_text()).get("version") != pinned \
+            or not (web / "node_modules" / "esbuild").is_dir():
+        subprocess.run([npm, "ci", "--no-audit", "--no-fund"], cwd=web, check=True)
+    subprocess.run([npm, "run", "build"], cwd=web, check=True)
+
+
+class BuildPy(build_py):
+    def run(self) -> None:
+        vendor_three()
+        super().run()
+
 
 fill = Extension(
     "mpeg4fa.animate._fill",
@@ -30,4 +71,5 @@ setup(
                  "mpeg4fa._conformance": "conformance"},
     package_data={pkg: ["*"] for pkg in _case_packages[1:]},
     ext_modules=[fill],
+    cmdclass={"build_py": BuildPy},
 )

@@ -192,9 +192,16 @@ def _json_safe(meta: dict) -> dict:
 
 def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets: int | None = None,
           progress: Progress | None = None, diagnostics: list | None = None, relative_to: Path | None = None,
-          meters_per_unit: float | None = None) -> tuple[Any, list]:
+          meters_per_unit: float | None = None, coord_targets: dict[int, tuple] | None = None,
+          normals: bool = False, extra_meta: dict | None = None) -> tuple[Any, list]:
     """The pygltflib ``GLTF2`` document and its binary buffer for ``animation`` (see the module docs), the
-    buffer as a list of 4-byte aligned pieces (bytes / uint8 arrays) to be written in order."""
+    buffer as a list of 4-byte aligned pieces (bytes / uint8 arrays) to be written in order.
+
+    ``coord_targets`` (the web profile, :mod:`mpeg4fa.web.profile`): coord index -> ``(names, indices,
+    deltas, weights, normal_indices, normal_deltas)`` used instead of the exact targets of that Coordinate
+    (weights (T, K) may be negative; the normal lists may be None).  ``normals``: write smooth vertex normals
+    (``NORMAL``) of each mesh's neutral geometry (without them viewers shade flat, which follows the morphs
+    exactly).  ``extra_meta``: merged into ``extras.mpeg4fa``."""
     try:
         import pygltflib as G
     except ImportError:  # pragma: no cover
@@ -277,6 +284,8 @@ def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets:
                       "local points move; baked (per-frame targets)", "gltf-no-exact-form")
             baked.append(not rigid or bake)
             continue
+        if coord_targets is not None and mesh.coord in coord_targets and mesh.coord not in coord_cache:
+            coord_cache[mesh.coord] = tuple(coord_targets[mesh.coord][:4])
         if mesh.coord not in coord_cache:
             names, idx, dls, w = exact_targets(anim.coords[mesh.coord], np.float32)
             if max_targets is not None and len(names) > max_targets:
@@ -315,8 +324,8 @@ def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets:
             mat_index[rgb] = len(materials) - 1
         return mat_index[rgb]
 
-    def attributes(mesh: Any, pos: int) -> Any:
-        attrs = G.Attributes(POSITION=pos)
+    def attributes(mesh: Any, pos: int, normal: int | None = None) -> Any:
+        attrs = G.Attributes(POSITION=pos, NORMAL=normal)
         if mesh.texcoords is not None:
             uv = np.asarray(mesh.texcoords, np.float32).copy()
             uv[:, 1] = 1.0 - uv[:, 1]                        # VRML t up → glTF v down
@@ -366,7 +375,9 @@ def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets:
             loc0 = local_points(anim, m, slice(0, 1))[0]
             pos = blob.accessor(np.asarray(loc0, np.float32), "VEC3", ARRAY_BUFFER, minmax=True,
                                 name=f"{inst_names[m]}.POSITION")
-            prim = G.Primitive(indices=indices(mesh), attributes=attributes(mesh, pos), material=material(mesh))
+            nrm = (blob.accessor(_normals(loc0, mesh.faces), "VEC3", ARRAY_BUFFER, name=f"{inst_names[m]}.NORMAL")
+                   if normals else None)
+            prim = G.Primitive(indices=indices(mesh), attributes=attributes(mesh, pos, nrm), material=material(mesh))
             meshes.append(G.Mesh(name=inst_names[m], primitives=[prim]))
             add_node(G.Node(name=inst_names[m], mesh=len(meshes) - 1, extras={"mesh_instance": m}), parent)
             continue
@@ -374,15 +385,23 @@ def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets:
         if mesh.coord not in shared_pos:
             neutral = np.asarray(anim.coords[mesh.coord].neutral, np.float32)
             pos = blob.accessor(neutral, "VEC3", ARRAY_BUFFER, minmax=True, name=f"coord{mesh.coord}.POSITION")
-            tgs = blob.targets(n, idx, dls, names)
-            shared_pos[mesh.coord] = (pos, tgs)
-        pos, tgs = shared_pos[mesh.coord]
+            tgs: list[dict] = [{"POSITION": a} for a in blob.targets(n, idx, dls, names)]
+            nrm = None
+            if normals:
+                faces = np.concatenate([x.faces for x in anim.meshes if x.coord == mesh.coord])
+                nrm = blob.accessor(_normals(neutral, faces), "VEC3", ARRAY_BUFFER, name=f"coord{mesh.coord}.NORMAL")
+                extra = (coord_targets or {}).get(mesh.coord)
+                if extra is not None and len(extra) > 5 and extra[5] is not None:
+                    for t, a in zip(tgs, blob.targets(n, extra[4], extra[5], [f"{x}.NORMAL" for x in names])):
+                        t["NORMAL"] = a
+            shared_pos[mesh.coord] = (pos, tgs, nrm)
+        pos, tgs, nrm = shared_pos[mesh.coord]
         key = (mesh.coord, np.asarray(mesh.faces).tobytes(), mesh_color(mesh),
                None if mesh.texcoords is None else np.asarray(mesh.texcoords).tobytes(),
                None if mesh.vertex_colors is None else np.asarray(mesh.vertex_colors).tobytes())
         if key not in mesh_key:
-            prim = G.Primitive(indices=indices(mesh), attributes=attributes(mesh, pos), material=material(mesh),
-                               targets=[{"POSITION": a} for a in tgs] or None)
+            prim = G.Primitive(indices=indices(mesh), attributes=attributes(mesh, pos, nrm),
+                               material=material(mesh), targets=tgs or None)
             meshes.append(G.Mesh(name=inst_names[m], primitives=[prim], weights=[0.0] * len(tgs) or None,
                                  extras={"targetNames": list(names)} if names else {}))
             mesh_key[key] = len(meshes) - 1
@@ -401,7 +420,7 @@ def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets:
         "version": __version__, "fps": float(anim.fps), "form": "bake" if bake else "exact",
         "meters_per_unit": meters_per_unit,
         "first_frame": int(anim.frame_numbers[0]) if n_frames else 0, "frames": n_frames,
-        "meta": _json_safe(anim.meta)}}
+        "meta": _json_safe(anim.meta), **(extra_meta or {})}}
     if audio_info is not None:
         extras["audio"] = audio_info.as_dict(relative_to)
     animations = []
@@ -414,6 +433,16 @@ def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets:
                  animations=animations, accessors=blob.accessors, bufferViews=blob.views,
                  buffers=[G.Buffer(byteLength=size)] if size else [], extras=extras)
     return gl, blob.parts
+
+
+def _normals(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(N, 3) float32 unit area-weighted vertex normals (+z where a vertex has no triangle)."""
+    from ..render.camera import vertex_normals
+
+    nrm = np.asarray(vertex_normals(np.asarray(points, np.float64), np.asarray(faces)), np.float32)
+    bad = ~np.isfinite(nrm).all(axis=1) | (np.linalg.norm(nrm, axis=1) < 0.5)
+    nrm[bad] = (0.0, 0.0, 1.0)
+    return nrm
 
 
 def to_dict(obj: Any) -> Any:
@@ -466,17 +495,20 @@ def write_glb(fh: Any, doc: dict, parts: list) -> None:
 
 def write(animation: Any, path: Path, *, audio: Any = None, bake: bool = False, max_targets: int | None = None,
           progress: Progress | None = None, diagnostics: list | None = None, meters_per_unit: float | None = None,
+          coord_targets: dict[int, tuple] | None = None, normals: bool = False, extra_meta: dict | None = None,
           **_: Any) -> list[Path]:
     """Write ``animation`` to ``path`` (``.glb`` binary, anything else JSON with an embedded buffer).
 
     Options: ``audio`` (WAV path recorded in extras), ``bake`` (per-frame targets), ``max_targets`` (limit per
     mesh: unused targets dropped, else baked), ``progress`` (see ``_common.Progress``), ``diagnostics`` (list
     collecting :class:`Diagnostic`; default: ``warnings.warn``), ``meters_per_unit`` (scale of the root node
-    ``Face``; default none: model units are read as metres).  Returns ``[path]``.
+    ``Face``; default none: model units are read as metres), ``coord_targets``/``normals``/``extra_meta``
+    (see :func:`build`).  Returns ``[path]``.
     """
     path = Path(path)
     gl, parts = build(animation, audio=audio, bake=bake, max_targets=max_targets, progress=progress,
-                      diagnostics=diagnostics, relative_to=path.parent, meters_per_unit=meters_per_unit)
+                      diagnostics=diagnostics, relative_to=path.parent, meters_per_unit=meters_per_unit,
+                      coord_targets=coord_targets, normals=normals, extra_meta=extra_meta)
     binary = path.suffix.lower() == ".glb"
     if not binary and gl.buffers:
         data = b"".join(p if isinstance(p, bytes) else p.tobytes() for p in parts)

@@ -1,0 +1,254 @@
+"""Web player without a browser (issue 25): the web profile (≤ N morph targets, measured error), the page's
+files, the CLI, and the local HTTP server (real sockets on 127.0.0.1).  tests/test_web_browser.py drives
+Chromium."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import urllib.error
+import urllib.request
+import wave
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import mpeg4fa
+from mpeg4fa.errors import ExportError
+from mpeg4fa.export._common import local_points
+from mpeg4fa.web import serve, web_profile, write_site
+from test_export_gltf import evaluate, load, validate
+
+MPEG4FA = str(Path(sys.executable).with_name("mpeg4fa"))
+
+#: "Hello, welcome." phoneme timings (the demo's fallback, so that no espeak-ng is needed).
+TIMINGS = """_ 0.00 0.10
+h 0.10 0.16
+@ 0.16 0.22
+l 0.22 0.29
+oU 0.29 0.45
+_ 0.45 0.60
+w 0.60 0.68
+E 0.68 0.78
+l 0.78 0.84
+k 0.84 0.92
+V 0.92 0.99
+m 0.99 1.10
+_ 1.10 1.40
+"""
+
+
+def demo_stream():
+    """The demo's stream without espeak: lipsync of TIMINGS plus blinks and a nod (mpeg4fa demo)."""
+    from mpeg4fa.cli.demo_cmd import add_life
+    from mpeg4fa.speech import lipsync, parse_timings
+
+    st = lipsync(parse_timings(TIMINGS, "<timings>"), fps=25.0)
+    add_life(st, 25.0)
+    return st
+
+
+def write_wav(path: Path, seconds: float, rate: int = 16000) -> Path:
+    t = np.arange(int(seconds * rate)) / rate
+    pcm = (3000 * np.sin(2 * np.pi * 220 * t)).astype("<i2")
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(rate)
+        w.writeframes(pcm.tobytes())
+    return path
+
+
+@pytest.fixture(scope="module")
+def demo():
+    st = demo_stream()
+    return st, mpeg4fa.decode(mpeg4fa.load_model(None), st)
+
+
+@pytest.fixture(scope="module")
+def all_faps():
+    """Every low-level FAP moving (sines of different periods): far more than 64 independent targets."""
+    from mpeg4fa.fap.stream import FapStream
+
+    n = 100
+    st = FapStream.empty(n, fps=25.0, name="all")
+    t = np.arange(n) / 25.0
+    for f in range(3, 69):
+        if f in (48, 49, 50):                       # head rotation: rigid transforms, not morph targets
+            continue
+        st.set_fap(f, (150 * np.sin(2 * np.pi * t * (0.3 + 0.05 * f) + f)).astype(np.float32))
+    return st, mpeg4fa.decode(mpeg4fa.load_model(None), st)
+
+
+def rebuild(anim, prof, c: int) -> np.ndarray:
+    """Local points (T, N, 3) of Coordinate c from the profile's targets (neutral + Σ ω·B)."""
+    names, idx, dls, w = prof.targets[c][:4]
+    neutral = np.asarray(anim.coords[c].neutral, np.float64)
+    basis = np.zeros((len(names), len(neutral), 3))
+    for j in range(len(names)):
+        basis[j, idx[j]] = dls[j]
+    return neutral + (np.asarray(w, np.float64) @ basis.reshape(len(names), -1)).reshape(anim.n_frames, -1, 3)
+
+
+_EXACT: dict[int, np.ndarray] = {}
+
+
+def coord_error(anim, prof, c: int) -> float:
+    m = next(k for k, x in enumerate(anim.meshes) if x.coord == c)
+    key = id(anim) * 1000 + c
+    if key not in _EXACT:
+        _EXACT[key] = local_points(anim, m, slice(0, anim.n_frames))
+    return float(np.linalg.norm(rebuild(anim, prof, c) - _EXACT[key], axis=2).max())
+
+
+# ------------------------------------------------------------------------------ profile
+
+def test_demo_stream_stays_exact_under_64(demo):
+    st, anim = demo
+    prof = web_profile(anim)                          # default 64
+    skin = prof.coords[0]
+    assert skin.exact == 384 and skin.kept <= 64 and skin.method == "reduced"
+    assert prof.error_max == 0.0 and prof.targets_max <= 64
+    assert coord_error(anim, prof, 0) < 1e-3          # (float32 deltas) — the goal is ≤ 0.1 mm
+
+
+def test_svd_error_is_measured_and_shrinks(all_faps):
+    st, anim = all_faps
+    errs = {}
+    for k in (8, 64):
+        prof = web_profile(anim, k)
+        skin = prof.coords[0]
+        assert skin.method == "svd" and skin.kept == k and prof.targets_max <= k
+        got = coord_error(anim, prof, 0)              # independent reconstruction vs the decoder's points
+        assert got == pytest.approx(skin.error_max, rel=1e-3, abs=1e-4)
+        w = prof.targets[0][3]
+        assert np.abs(w).max() <= 1 + 1e-6            # targets scaled so that weights lie in [-1, 1]
+        errs[k] = skin.error_max
+    assert errs[8] > errs[64]
+    assert errs[64] < 0.5           # mm; every FAP moving independently (the goal ≤ 0.1 mm is on the demo)
+
+
+def test_stream_basis_beats_model_basis(all_faps):
+    """Eckart–Young: the stream's own SVD is the best rank-k fit in the RMS sense."""
+    _, anim = all_faps
+    s, m = web_profile(anim, 16).coords[0], web_profile(anim, 16, basis="model").coords[0]
+    assert m.method == "svd" and s.error_rms <= m.error_rms + 1e-9
+    assert coord_error(anim, web_profile(anim, 16, basis="model"), 0) == pytest.approx(m.error_max, rel=1e-3)
+
+
+def test_bad_options(demo):
+    _, anim = demo
+    with pytest.raises(ExportError):
+        web_profile(anim, 0)
+    with pytest.raises(ExportError):
+        web_profile(anim, 8, basis="pca")
+
+
+# ------------------------------------------------------------------------------ the page's files
+
+def test_site_files_and_glb(all_faps, tmp_path):
+    st, anim = all_faps
+    rep = write_site(anim, tmp_path / "site", stream=st, audio=write_wav(tmp_path / "a.wav", 2.4), max_targets=32)
+    site = tmp_path / "site"
+    assert set(rep.files) == {"index.html", "face.glb", "face-data.js", "audio.wav", "player.js", "player.css",
+                              "three.bundle.js", "LICENSE-three.txt"}
+    assert "MIT License" in (site / "LICENSE-three.txt").read_text()
+    html = (site / "index.html").read_text()
+    assert 'type="module"' not in html and "http" not in html      # classic scripts, nothing fetched
+    doc, blob = load(site / "face.glb")
+    for mesh in doc["meshes"]:
+        for prim in mesh["primitives"]:
+            assert len(prim.get("targets", [])) <= 32
+    assert doc["extras"]["mpeg4fa"]["form"] == "web" and doc["extras"]["audio"]["uri"] == "audio.wav"
+    assert rep.exact_glb_bytes > 0       # (dense SVD targets: this stream's web GLB is the larger one)
+    # the GLB read back independently (TRS · weights) against the decoder, in model units
+    got = evaluate(doc, blob, anim.times)
+    worst = max(float(np.linalg.norm(got[m] / 0.001 - mesh.points, axis=2).max()) for m, mesh in enumerate(anim.meshes))
+    assert worst <= rep.profile.error_max * 1.01 + 1e-3
+    data = json.loads((site / "face-data.js").read_text().split("=", 1)[1].rstrip().rstrip(";"))
+    assert data["fps"] == 25.0 and data["frames"] == anim.n_frames and data["audio"] == "audio.wav"
+    assert len(data["curves"]["names"]) == 10 and all(len(v) == anim.n_frames for v in data["curves"]["values"])
+    validate(site / "face.glb")
+
+
+def test_morph_normals(demo, tmp_path):
+    st, anim = demo
+    rep = write_site(anim, tmp_path / "n", stream=st, normals=True, measure_exact=False)
+    doc, _ = load(tmp_path / "n" / "face.glb")
+    skin = next(m for m in doc["meshes"] if len(m["primitives"][0].get("targets", [])) > 10)
+    prim = skin["primitives"][0]
+    assert "NORMAL" in prim["attributes"] and all("NORMAL" in t for t in prim["targets"])
+    assert all("NORMAL" in m["primitives"][0]["attributes"] for m in doc["meshes"])
+    plain = write_site(anim, tmp_path / "p", stream=st)
+    assert rep.glb_bytes > plain.glb_bytes
+    assert plain.glb_bytes < plain.exact_glb_bytes / 2   # the demo: unused targets dropped, equal ones merged
+    validate(tmp_path / "n" / "face.glb")
+
+
+# ------------------------------------------------------------------------------ CLI
+
+@pytest.fixture(scope="module")
+def stream_file(tmp_path_factory):
+    from mpeg4fa.fap import write_fap
+
+    d = tmp_path_factory.mktemp("web")
+    write_fap(demo_stream(), d / "demo.fap")
+    return d / "demo.fap", write_wav(d / "demo.wav", 1.6)
+
+
+def run(*args, **kw):
+    return subprocess.run([MPEG4FA, *map(str, args)], capture_output=True, text=True, timeout=120, **kw)
+
+
+def test_cli_writes_page(stream_file, tmp_path):
+    fap, wav = stream_file
+    r = run("web", fap, "--audio", wav, "-o", tmp_path / "site")
+    assert r.returncode == 0, r.stderr
+    assert "web profile: at most" in r.stdout and "error max" in r.stdout and "exact form" in r.stdout
+    r = run("web", fap, "--audio", wav, "-o", tmp_path / "site", "--json", "--max-targets", "8")
+    out = json.loads(r.stdout)
+    assert out["profile"]["targets_max"] <= 8 and out["glb_bytes"] == (tmp_path / "site" / "face.glb").stat().st_size
+    assert out["three"] == "0.187.0"
+
+
+def test_cli_errors(stream_file, tmp_path):
+    fap, wav = stream_file
+    bad = tmp_path / "bad.wav"
+    bad.write_bytes(b"RIFF....not a wav")
+    r = run("web", fap, "--audio", bad, "-o", tmp_path / "site")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and ": error: " in r.stderr
+    assert not (tmp_path / "site").exists() and "Traceback" not in r.stderr
+    r = run("web", tmp_path / "missing.fap", "-o", tmp_path / "site")
+    assert r.returncode == 2 and not (tmp_path / "site").exists()
+    r = run("web", "-o", tmp_path / "site")                       # no stream and no --serve
+    assert r.returncode == 2
+    r = run("web", fap, "-o", tmp_path / "s2", "--max-targets", "2", "--max-error", "0.001", "--strict")
+    assert r.returncode == 1 and "exceeds --max-error" in r.stderr
+
+
+# ------------------------------------------------------------------------------ HTTP server
+
+def test_server_ranges(demo, tmp_path):
+    st, anim = demo
+    write_site(anim, tmp_path / "site", stream=st, audio=write_wav(tmp_path / "a.wav", 1.0), measure_exact=False)
+    wav = (tmp_path / "site" / "audio.wav").read_bytes()
+    with serve(tmp_path / "site").start() as srv:
+        assert srv.url.startswith("http://127.0.0.1:") and srv.port > 0
+        with urllib.request.urlopen(srv.url) as r:
+            assert r.status == 200 and b"player.js" in r.read()
+        req = urllib.request.Request(srv.url + "audio.wav", headers={"Range": "bytes=100-199"})
+        with urllib.request.urlopen(req) as r:
+            assert r.status == 206 and r.read() == wav[100:200]
+            assert r.headers["Content-Range"] == f"bytes 100-199/{len(wav)}"
+        req = urllib.request.Request(srv.url + "audio.wav", headers={"Range": "bytes=-10"})
+        with urllib.request.urlopen(req) as r:
+            assert r.read() == wav[-10:]
+        with urllib.request.urlopen(srv.url + "face.glb") as r:
+            assert r.headers["Content-Type"] == "model/gltf-binary"
+        for path in ("nothing.js",):
+            with pytest.raises(urllib.error.HTTPError):
+                urllib.request.urlopen(srv.url + path)
+    with pytest.raises(ExportError):
+        serve(tmp_path)                                          # no index.html there
