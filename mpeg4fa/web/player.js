@@ -112,13 +112,18 @@
       c.strokeStyle = "#333a44"; c.lineWidth = 1;
       c.beginPath(); c.moveTo(0, y(0)); c.lineTo(w, y(0)); c.stroke();
       c.font = `${11 * dpr}px system-ui, sans-serif`;
+      const legend = Math.max(0, ...D.curves.names.map((nm, k) => c.measureText(`${nm} (\u00B1${+C.scale[k].toPrecision(3)})`).width));
       C.values.forEach((vals, k) => {
         c.strokeStyle = COLORS[k % COLORS.length]; c.lineWidth = 1.5 * dpr;
         c.beginPath();
         for (let i = 0; i < n; i++) { const X = x(i), Y = y(vals[i]); if (i) c.lineTo(X, Y); else c.moveTo(X, Y); }
         c.stroke();
+      });
+      c.fillStyle = "rgba(21, 24, 29, 0.85)";
+      if (C.names.length) c.fillRect(2 * dpr, 2 * dpr, legend + 10 * dpr, (6 + 13 * C.names.length) * dpr);
+      C.names.forEach((nm, k) => {
         c.fillStyle = COLORS[k % COLORS.length];
-        c.fillText(`${C.names[k]} (\u00B1${+C.scale[k].toPrecision(3)})`, 6 * dpr, (14 + 13 * k) * dpr);
+        c.fillText(`${nm} (\u00B1${+C.scale[k].toPrecision(3)})`, 6 * dpr, (14 + 13 * k) * dpr);
       });
     }
     ctx.clearRect(0, 0, w, h);
@@ -171,6 +176,7 @@
     clockEl.textContent = `${t.toFixed(2)} / ${total.toFixed(2)} s`;
     requestAnimationFrame(frame);
   }
+  function toLinear(c) { return c <= 0.04045 ? c / 12.92 : Math.pow((c + 0.055) / 1.055, 2.4); }
   function decode(b64) {
     const s = atob(b64), out = new Uint8Array(s.length);
     for (let i = 0; i < s.length; i++) out[i] = s.charCodeAt(i);
@@ -187,6 +193,14 @@
       // vertex colours alone give the colour, as in mpeg4fa's renderer (glTF would multiply them with the
       // material's base colour, which the exporter sets to the Shape's colour)
       if (vc) o.material.color.setRGB(1, 1, 1);
+      if (!unlit) {              // VRML colours are display (sRGB) values; glTF reads them as linear
+        o.material.color.convertSRGBToLinear();
+        if (vc) {
+          const a = o.geometry.attributes.color;
+          for (let i = 0; i < a.array.length; i++) a.array[i] = toLinear(a.array[i]);
+          a.needsUpdate = true;
+        }
+      }
       if (unlit) o.material = new THREE.MeshBasicMaterial({ color: o.material.color.clone(), side: THREE.DoubleSide,
                                                             vertexColors: vc });
     });
@@ -213,7 +227,7 @@
   api.pause = () => setPlaying(false);
   api.seek = (t) => { seekTo(t); show(held); return held; };
   api.showAt = (t) => { setPlaying(false); seekTo(t); show(held); return held; };
-  api.state = () => ({ time: api.time, playing: api.playing, audio: audio ? audio.currentTime : null,
+  api.state = () => ({ time: now(), drawn: api.time, playing: api.playing, audio: audio ? audio.currentTime : null,
                        mixer: actions.length ? actions[0].time : null, total, ready: api.ready });
   requestAnimationFrame(frame);
 })();
