@@ -7,8 +7,9 @@ numpy GEMM path (``mpeg4fa.animate.kernel.unavailable_reason()`` says why).
 
 The web player's three.js (npm ``three``, pinned in ``tools/web/package-lock.json``) is bundled into
 ``mpeg4fa/web/_vendor/`` with its licence before the package files are copied (``npm ci`` when
-``tools/web/node_modules`` does not hold the pinned version, then ``npm run build``; see docs/web.md).  A build
-without npm still succeeds; ``mpeg4fa web`` then says that three.js is missing.
+``tools/web/node_modules`` does not hold the pinned version, then ``npm run build``; see docs/web.md) when
+setup.py runs, unless the bundle is newer than its inputs.  A build without npm (or whose npm fails) still
+succeeds with a warning; ``mpeg4fa web`` then says that three.js is missing.
 """
 import json
 import shutil
@@ -17,7 +18,6 @@ import sys
 from pathlib import Path
 
 from setuptools import Extension, find_packages, setup
-from setuptools.command.build_py import build_py
 
 ROOT = Path(__file__).resolve().parent
 
@@ -38,16 +38,18 @@ def vendor_three() -> None:
         return
     pinned = json.loads((web / "package-lock.json").read_text())["packages"]["node_modules/three"]["version"]
     have = web / "node_modules" / "three" / "package.json"
-    if not have.is_file() or json.loads(have.read_text()).get("version") != pinned \
-            or not (web / "node_modules" / "esbuild").is_dir():
-        subprocess.run([npm, "ci", "--no-audit", "--no-fund"], cwd=web, check=True)
-    subprocess.run([npm, "run", "build"], cwd=web, check=True)
+    try:
+        if not have.is_file() or json.loads(have.read_text()).get("version") != pinned \
+                or not (web / "node_modules" / "esbuild").is_dir():
+            subprocess.run([npm, "ci", "--no-audit", "--no-fund"], cwd=web, check=True)
+        subprocess.run([npm, "run", "build"], cwd=web, check=True)
+    except (OSError, subprocess.CalledProcessError) as exc:
+        print(f"warning: bundling three.js failed ({exc}): mpeg4fa web unavailable", file=sys.stderr)
 
 
-class BuildPy(build_py):
-    def run(self) -> None:
-        vendor_three()
-        super().run()
+# before the package list is made: the bundle's folder is a package of its own (data only)
+vendor_three()
+_vendor = ["mpeg4fa.web._vendor"] if (ROOT / "mpeg4fa" / "web" / "_vendor" / "three.bundle.js").is_file() else []
 
 
 fill = Extension(
@@ -66,10 +68,9 @@ _case_packages = ["mpeg4fa._conformance.cases"] + [f"mpeg4fa._conformance.cases.
 setup(
     packages=find_packages(include=["mpeg4fa", "mpeg4fa.*"]) + ["mpeg4fa.spec.data", "mpeg4fa._models",
                                                               "mpeg4fa._facedefs", "mpeg4fa._conformance"]
-    + _case_packages,
+    + _case_packages + _vendor,
     package_dir={"mpeg4fa._models": "models", "mpeg4fa._facedefs": "facedefs",
                  "mpeg4fa._conformance": "conformance"},
     package_data={pkg: ["*"] for pkg in _case_packages[1:]},
     ext_modules=[fill],
-    cmdclass={"build_py": BuildPy},
 )

@@ -102,21 +102,30 @@ def _delta_matrix(idx: list[np.ndarray], dls: list[np.ndarray]) -> tuple[np.ndar
     return union, delta
 
 
-def _truncated_basis(w_basis: np.ndarray, gram: np.ndarray, k_max: int) -> tuple[np.ndarray, np.ndarray, float]:
+def _truncated_basis(w_basis: np.ndarray | None, gram: np.ndarray, k_max: int
+                     ) -> tuple[np.ndarray, np.ndarray, float]:
     """C (K, k) and the squared singular values (k,) of the best rank-k fit of W·Δ, and the energy fraction
-    kept.  w_basis: (T, K) (or the identity); gram: G = ΔΔᵀ (K, K)."""
-    m = w_basis.T @ w_basis
-    lam, u = np.linalg.eigh(m)
-    keep = lam > max(lam.max(initial=0.0), 0.0) * 1e-12
-    r = np.sqrt(lam[keep])[:, None] * u[:, keep].T                 # (r, K), RᵀR = M
+    kept.  w_basis: (T, K), or None for the identity; gram: G = ΔΔᵀ (K, K)."""
+    from scipy.linalg import eigh
+
+    k_all = gram.shape[0]
+    if w_basis is None:
+        r = np.eye(k_all)
+    elif w_basis.shape[0] >= k_all:
+        r = np.linalg.qr(w_basis, mode="r")                       # (K, K), RᵀR = WᵀW
+    else:
+        r = w_basis                                               # (T, K): already RᵀR = WᵀW
     a = r @ gram @ r.T
-    s2, v = np.linalg.eigh((a + a.T) / 2)
-    order = np.argsort(s2)[::-1]
-    s2, v = np.maximum(s2[order], 0.0), v[:, order]
-    total = float(s2.sum())
-    k = int(min(k_max, np.count_nonzero(s2 > (s2[0] if len(s2) else 0.0) * 1e-14)))
-    energy = float(s2[:k].sum() / total) if total > 0 else 1.0
-    return r.T @ v[:, :k], s2[:k], energy
+    a = (a + a.T) / 2
+    n = a.shape[0]
+    k = min(k_max, n)
+    s2, v = eigh(a, subset_by_index=[n - k, n - 1])               # the k largest only
+    s2, v = np.maximum(s2[::-1], 0.0), v[:, ::-1]
+    keep = int(np.count_nonzero(s2 > (s2[0] if len(s2) else 0.0) * 1e-14))
+    s2, v = s2[:keep], v[:, :keep]
+    total = float(np.trace(a))
+    energy = float(min(s2.sum() / total, 1.0)) if total > 0 else 1.0
+    return r.T @ v, s2, energy
 
 
 def _measure(w: np.ndarray, delta: Any, omega: np.ndarray, basis: np.ndarray) -> tuple[float, float]:
@@ -193,7 +202,7 @@ def web_profile(animation: Any, max_targets: int = DEFAULT_MAX_TARGETS, *, basis
             continue
         union, delta = _delta_matrix(idx, dls)
         gram = (delta @ delta.T).toarray()
-        w_basis = w if basis == "stream" else np.eye(len(names))
+        w_basis = w if basis == "stream" else None
         cmat, s2, energy = _truncated_basis(w_basis, gram, max_targets)
         omega = (w @ gram @ cmat) / s2                               # (T, k)
         b = np.asarray((delta.T @ cmat).T)                           # (k, 3V)
