@@ -16,7 +16,10 @@ import numpy as np
 import pytest
 
 import mpeg4fa
-from mpeg4fa.errors import ExportError
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mpeg4fa.errors import ExportError, ValidationError
 from mpeg4fa.export._common import local_points
 from mpeg4fa.web import serve, web_profile, write_site
 from test_export_gltf import evaluate, load, validate
@@ -254,5 +257,39 @@ def test_server_ranges(demo, tmp_path):
         for path in ("nothing.js",):
             with pytest.raises(urllib.error.HTTPError):
                 urllib.request.urlopen(srv.url + path)
-    with pytest.raises(ExportError):
+    with pytest.raises(ValidationError):
         serve(tmp_path)                                          # no index.html there
+    r = run("web", "--serve", "-o", tmp_path)
+    assert r.returncode == 2 and r.stderr.startswith(f"{tmp_path}: error: no index.html")
+
+
+@settings(max_examples=40, deadline=None)
+@given(a=st.integers(0, 300), b=st.integers(0, 300), suffix=st.booleans())
+def test_server_any_range(served, a, b, suffix):
+    """Property: a byte range is answered with exactly those bytes (206) or refused (416)."""
+    url, data = served
+    header = f"bytes=-{a}" if suffix else f"bytes={a}-{b}"
+    req = urllib.request.Request(url + "audio.wav", headers={"Range": header})
+    try:
+        with urllib.request.urlopen(req) as r:
+            body = r.read()
+            assert r.status in (200, 206)
+    except urllib.error.HTTPError as exc:
+        # RFC 9110 §14.1.2: a first position past the end, or a zero suffix length, cannot be satisfied
+        assert exc.code == 416 and ((suffix and a == 0) or (not suffix and (a >= len(data) or b < a)))
+        return
+    assert r.status == 206
+    if suffix:
+        assert body == data[-a:]
+    else:
+        assert body == data[a:b + 1]
+
+
+@pytest.fixture(scope="module")
+def served(tmp_path_factory):
+    d = tmp_path_factory.mktemp("srv")
+    (d / "index.html").write_text("<!DOCTYPE html><title>x</title>")
+    data = bytes(range(256)) * 1
+    (d / "audio.wav").write_bytes(data)
+    with serve(d).start() as srv:
+        yield srv.url, data

@@ -11,7 +11,7 @@ import threading
 from functools import partial
 from pathlib import Path
 
-from ..errors import ExportError
+from ..errors import ExportError, ValidationError
 
 _RANGE = re.compile(r"bytes=(\d*)-(\d*)$")
 
@@ -116,7 +116,7 @@ def serve(folder: str | os.PathLike, port: int = 0) -> SiteServer:
     background thread, ``.serve_forever()`` to block)."""
     p = Path(folder)
     if not (p / "index.html").is_file():
-        raise ExportError(f"{p}: no index.html (write the page first: mpeg4fa web STREAM -o {p})")
+        raise ValidationError(f"no index.html (write the page first: mpeg4fa web STREAM -o {p})", source=str(p))
     if not 0 <= port <= 65535:
         raise ExportError(f"port {port} must be in 0..65535")
     return SiteServer(p, port)
