@@ -125,8 +125,9 @@ def test_plays_locked_to_the_audio_clock(driver, tmp_path):
     audio = np.array([s["audio"] for s in samples])
     mixer = np.array([s["mixer"] for s in samples])
     clock = np.array([s["wall"] for s in samples])
-    # the whole clip played on the audio clock, at the audio's rate
-    assert audio[-1] >= anim.times[-1] - 0.5 and wall >= anim.duration * 0.8
+    # the whole clip played (the sound ran to its end) and the drawn frames spread over it, at the audio's rate
+    final = driver.execute_script("return window.mpeg4faPlayer.state()")
+    assert final["audio"] >= anim.times[-1] and wall >= anim.duration * 0.8
     run = np.flatnonzero(audio > 0)[0]                   # (the sound starts once its first data are decoded)
     assert len(audio) - run >= 3 and clock[-1] - clock[run] > 2.0, (audio, clock)
     rate = (audio[-1] - audio[run]) / (clock[-1] - clock[run])
@@ -250,9 +251,13 @@ def test_imported_models(driver, realdata, tmp_path, kind):
     r = subprocess.run([MPEG4FA, "web", str(tmp_path / "s.fap"), "-m", str(model), "-o", str(tmp_path / "site"),
                         "--max-targets", "16", "-q"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
-    open_page(driver, (tmp_path / "site" / "index.html").as_uri() + "?size=192")
+    open_page(driver, (tmp_path / "site" / "index.html").as_uri() + "?size=192&autoplay=1")
     n = driver.execute_script("return window.mpeg4faPlayer.morphTargets")
     assert 0 < n <= 16
+    # no sound: a wall clock plays the clip to its end, then stops there
+    wait_for(driver, "!window.mpeg4faPlayer.state().playing", timeout=30)
+    st = driver.execute_script("return window.mpeg4faPlayer.state()")
+    assert st["time"] == pytest.approx(st["total"]) and st["audio"] is None and not console_errors(driver)
     img = canvas_image(driver)
     bg = np.round(np.array([0.80, 0.82, 0.85]) * 255)
     assert (np.abs(img - bg).max(axis=2) > 30).mean() > 0.05      # the face is drawn, not an empty page

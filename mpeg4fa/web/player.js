@@ -61,11 +61,12 @@
   }
   const wall = { offset: 0, start: 0, playing: false };
   let held = 0;                  // the time shown while paused (the last seek), exactly as asked
+  const wallTime = () => Math.min(wall.offset + (performance.now() - wall.start) / 1000, total);
   function now() {
     if (!api.playing) return held;
     if (audio) return audio.currentTime;
-    const t = wall.offset + (performance.now() - wall.start) / 1000;
-    if (t >= total) { held = total; setPlaying(false); return total; }
+    const t = wallTime();
+    if (t >= total) setPlaying(false);
     return t;
   }
   function setPlaying(on) {
@@ -81,7 +82,7 @@
         wall.offset = held; wall.start = performance.now();
       }
     } else {
-      held = audio ? audio.currentTime : now();
+      held = audio ? audio.currentTime : wallTime();
       if (audio) audio.pause();
     }
     api.playing = on;
