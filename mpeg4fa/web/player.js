@@ -164,8 +164,14 @@
     renderer.render(scene, camera);
     api.time = t;
   }
+  let dirty = true;              // something other than the time changed (camera, size, a model loaded)
+  controls.addEventListener("change", () => { dirty = true; });
+  window.addEventListener("resize", () => { dirty = true; cache = null; });
   function frame() {
+    requestAnimationFrame(frame);
     const t = now();
+    if (!api.playing && !dirty && t === api.time) return;      // paused and nothing new: draw nothing
+    dirty = false;
     show(t);
     if (api.playing && audio && api.samples.length < 5000) {   // what was drawn, against the audio clock
       api.samples.push({ wall: performance.now() / 1000, audio: audio.currentTime, mixer: actions.length ? actions[0].time : t,
@@ -175,7 +181,6 @@
     drawCurves(t);
     if (document.activeElement !== scrub) scrub.value = String(t);
     clockEl.textContent = `${t.toFixed(2)} / ${total.toFixed(2)} s`;
-    requestAnimationFrame(frame);
   }
   function toLinear(c) { return c <= 0.04045 ? c / 12.92 : Math.pow((c + 0.055) / 1.055, 2.4); }
   function decode(b64) {
@@ -206,6 +211,7 @@
                                                             vertexColors: vc });
     });
     scene.add(root);
+    dirty = true;
     mixer = new THREE.AnimationMixer(root);
     actions = gltf.animations.map((clip) => {
       const a = mixer.clipAction(clip);
