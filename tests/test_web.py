@@ -99,15 +99,16 @@ def rebuild(anim, prof, c: int) -> np.ndarray:
     return neutral + (np.asarray(w, np.float64) @ basis.reshape(len(names), -1)).reshape(anim.n_frames, -1, 3)
 
 
-_EXACT: dict[int, np.ndarray] = {}
+_EXACT: dict[tuple[int, int], tuple] = {}
 
 
 def coord_error(anim, prof, c: int) -> float:
+    """Max per-vertex distance between the profile's rebuilt points and the decoder's local points."""
     m = next(k for k, x in enumerate(anim.meshes) if x.coord == c)
-    key = id(anim) * 1000 + c
-    if key not in _EXACT:
-        _EXACT[key] = local_points(anim, m, slice(0, anim.n_frames))
-    return float(np.linalg.norm(rebuild(anim, prof, c) - _EXACT[key], axis=2).max())
+    key = (id(anim), c)
+    if key not in _EXACT or _EXACT[key][0] is not anim:        # (the animation kept: ids are not reused)
+        _EXACT[key] = (anim, local_points(anim, m, slice(0, anim.n_frames)))
+    return float(np.linalg.norm(rebuild(anim, prof, c) - _EXACT[key][1], axis=2).max())
 
 
 # ------------------------------------------------------------------------------ profile
@@ -143,6 +144,23 @@ def test_stream_basis_beats_model_basis(all_faps):
     s, m = web_profile(anim, 16).coords[0], web_profile(anim, 16, basis="model").coords[0]
     assert m.method == "svd" and s.error_rms <= m.error_rms + 1e-9
     assert coord_error(anim, web_profile(anim, 16, basis="model"), 0) == pytest.approx(m.error_max, rel=1e-3)
+
+
+@settings(max_examples=25, deadline=None)
+@given(frames=st.integers(2, 30), k=st.integers(1, 8), model_basis=st.booleans())
+def test_profile_error_property(frames, k, model_basis):
+    """Property (synthetic animation: shared Coordinate, split-sign weights, transforms): the reported error
+    is the independent reconstruction's, at most k targets, and k ≥ the exact count reproduces exactly."""
+    from mpeg4fa.export.synthetic import synthetic_animation
+
+    anim = synthetic_animation(n_frames=frames)
+    prof = web_profile(anim, k, basis="model" if model_basis else "stream")
+    for c in prof.coords:
+        assert c.kept <= k and c.error_max >= c.error_rms >= 0
+        got = coord_error(anim, prof, c.coord)
+        assert got == pytest.approx(c.error_max, rel=1e-3, abs=1e-5)
+        if c.method != "svd":
+            assert got < 1e-4
 
 
 def test_bad_options(demo):
@@ -214,6 +232,9 @@ def test_cli_writes_page(stream_file, tmp_path):
     r = run("web", fap, "--audio", wav, "-o", tmp_path / "site")
     assert r.returncode == 0, r.stderr
     assert "web profile: at most" in r.stdout and "error max" in r.stdout and "exact form" in r.stdout
+    short = write_wav(tmp_path / "short.wav", 0.5)
+    r = run("web", fap, "--audio", short, "-o", tmp_path / "s2")
+    assert r.returncode == 0 and "ends before the stream" in r.stderr
     r = run("web", fap, "--audio", wav, "-o", tmp_path / "site", "--json", "--max-targets", "8")
     out = json.loads(r.stdout)
     assert out["profile"]["targets_max"] <= 8 and out["glb_bytes"] == (tmp_path / "site" / "face.glb").stat().st_size

@@ -72,6 +72,10 @@ def web(stream, model_path, output, audio, max_targets, basis, morph_normals, me
         report = write_site(anim, output, stream=fap_stream, audio=audio, max_targets=max_targets, basis=basis,
                             normals=morph_normals, meters_per_unit=meters_per_unit, title=title or Path(stream).stem,
                             diagnostics=diags)
+        audio_s = report.as_dict().get("audio_seconds")
+        if audio_s is not None and audio_s < anim.duration - 1.0 / anim.fps:
+            diags.append(f"{audio}: warning: the sound ({audio_s:.2f} s) ends before the stream "
+                         f"({anim.duration:.2f} s): playback stops when the sound ends")
         err_mm = report.profile.error_max * report.unit_mm
         over = err_mm > max_error
         if over:

@@ -50,10 +50,12 @@ class SiteReport:
     seconds: float
     three_version: str
     unit_mm: float
+    audio_seconds: float | None = None
     notes: list[str] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
         return {"folder": str(self.folder), "files": self.files, "glb_bytes": self.glb_bytes,
+                "audio_seconds": self.audio_seconds,
                 "exact_glb_bytes": self.exact_glb_bytes, "seconds": self.seconds, "three": self.three_version,
                 "profile": self.profile.as_dict(self.unit_mm), "notes": self.notes}
 
@@ -214,4 +216,4 @@ def write_site(animation: Any, out_dir: str | Path, *, stream: Any = None, audio
         gltf.write_glb(buf, d, parts)
         exact_bytes = buf.tell()
     return SiteReport(out, files, prof, files["face.glb"], exact_bytes, time.perf_counter() - t0,
-                      three_version(), unit_mm)
+                      three_version(), unit_mm, audio_info.duration if audio_info else None)
