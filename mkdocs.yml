@@ -29,6 +29,7 @@ nav:
   - Rig bridges: rigs.md
   - BIFS node types: bifs.md
   - Languages and audio: languages.md
+  - Web player: web.md
   - Performance: performance.md
   - Testing: testing.md
 exclude_docs: |

@@ -35,6 +35,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "conformance": ("mpeg4fa.cli.conformance_cmd", "conformance", "Run the conformance suite."),
     "demo": ("mpeg4fa.cli.demo_cmd", "demo", "Run the whole pipeline on the default model."),
     "retarget": ("mpeg4fa.cli.retarget_cmd", "retarget", "FAP streams <-> ARKit, Oculus visemes, Rhubarb cues."),
+    "web": ("mpeg4fa.cli.web_cmd", "web", "A web page that plays a FAP stream on the face with its sound."),
 }
 
 
