@@ -32,6 +32,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "import": ("mpeg4fa.cli.import_cmd", "import_", "Import CANDIDE-3, Xface or OBJ+landmark face models."),
     "conformance": ("mpeg4fa.cli.conformance_cmd", "conformance", "Run the conformance suite."),
     "demo": ("mpeg4fa.cli.demo_cmd", "demo", "Run the whole pipeline on the default model."),
+    "batch": ("mpeg4fa.cli.batch_cmd", "batch", "Run decode/render/quality/convert/validate over a corpus."),
 }
 
 

@@ -38,8 +38,17 @@ def _header(f: BinaryIO, shape: tuple[int, ...], dtype: np.dtype) -> None:
                                             "fortran_order": False, "shape": tuple(int(s) for s in shape)})
 
 
+def _open(zf: zipfile.ZipFile, name: str):
+    """A member opened for writing with a fixed time stamp (1980-01-01), so that the same animation gives the
+    same bytes whenever it is written (batch outputs are compared by checksum)."""
+    info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+    info.compress_type = zf.compression
+    info.external_attr = 0o644 << 16
+    return zf.open(info, "w", force_zip64=True)
+
+
 def _member(zf: zipfile.ZipFile, name: str, arr: np.ndarray) -> None:
-    with zf.open(name + ".npy", "w", force_zip64=True) as f:
+    with _open(zf, name + ".npy") as f:
         np.lib.format.write_array(f, arr if arr.flags.c_contiguous else arr.copy(order="C"), allow_pickle=False)
 
 
@@ -81,7 +90,7 @@ def write(animation: Any, path: str | Path, *, compress: bool = False, **options
             with zipfile.ZipFile(tmp, "w", compression=method, allowZip64=True) as zf:
                 direct = None
                 if total is not None and n_meshes:
-                    direct = zf.open("points_000.npy", "w", force_zip64=True)
+                    direct = _open(zf, "points_000.npy")
                     m0 = first.meshes[0]
                     _header(direct, (total,) + m0.points.shape[1:], np.float32)
                 chunk: Animation | None = first
@@ -109,7 +118,7 @@ def write(animation: Any, path: str | Path, *, compress: bool = False, **options
                         continue
                     f = spool_files[k]
                     f.seek(0)
-                    with zf.open(f"points_{k:03d}.npy", "w", force_zip64=True) as out:
+                    with _open(zf, f"points_{k:03d}.npy") as out:
                         _header(out, (written,) + m.points.shape[1:], np.float32)
                         while True:
                             buf = f.read(1 << 24)

@@ -1,0 +1,131 @@
+"""The batch tasks: one :class:`Task` per command that ``mpeg4fa batch`` can run over a corpus.
+
+The registry :data:`TASKS` is the one table of tasks; :func:`register_task` adds one (``retarget`` is added
+this way by its own module).  A task names
+
+- ``run``: ``"module:function"`` called in a worker as ``function(item, out_path, options) -> dict`` (the
+  item's figures); it writes its output(s) atomically at ``out_path`` and returns the figures, or raises an
+  :class:`~mpeg4fa.errors.Mpeg4faError` (the item fails with that error's positioned message);
+- ``suffix``: how an input's name becomes the output's name (``options -> suffix``);
+- ``cli``: the ``(module, command, parameter names)`` whose click options ``mpeg4fa batch TASK`` takes over,
+  so a batch task has exactly the options of the command it runs (the library never imports click).
+
+Per-process cache: :func:`cached` keeps face models, parsed scenes and calibrations for the life of a worker
+process, so their start-up is paid once per worker and not once per item.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import ValidationError
+
+
+@dataclass(frozen=True)
+class Task:
+    """One batch task.
+
+    name: the sub-command name.  run: ``"module:function"`` (see module docstring).  suffix: output suffix,
+    a string or ``options -> str`` (e.g. ``".npz"``; ``".quality.json"``).  needs: per-item fields the task
+    reads beyond the input path (``"timings"``, ``"audio"``).  cli: ``(module, command attribute,
+    (parameter names...))`` of the click command whose options the batch sub-command copies.  extra_cli:
+    ``(module, attribute)`` of a callable returning more click parameters (batch-only options).
+    help: one line for ``mpeg4fa batch --help``.
+    """
+
+    name: str
+    run: str
+    suffix: str | Callable[[dict[str, Any]], str]
+    help: str
+    cli: tuple[str, str, tuple[str, ...]] | None = None
+    extra_cli: tuple[str, str] | None = None
+    needs: tuple[str, ...] = ()
+    defaults: dict[str, Any] = field(default_factory=dict)
+
+    def output_suffix(self, options: dict[str, Any]) -> str:
+        """The suffix that replaces the input's last suffix in the output name."""
+        return self.suffix(options) if callable(self.suffix) else self.suffix
+
+    def function(self) -> Callable[..., dict[str, Any]]:
+        """The item function (imported on first use, in the worker)."""
+        module, _, attr = self.run.partition(":")
+        return getattr(importlib.import_module(module), attr)
+
+
+#: task name -> Task.  The one table of batch tasks (``register_task`` adds to it).
+TASKS: dict[str, Task] = {}
+
+
+def register_task(task: Task) -> None:
+    """Add (or replace) a batch task in :data:`TASKS`."""
+    TASKS[task.name] = task
+
+
+def get_task(name: str) -> Task:
+    """The task called ``name``; :class:`ValidationError` for an unknown name."""
+    try:
+        return TASKS[name]
+    except KeyError:
+        raise ValidationError(f"unknown batch task {name!r} (known: {', '.join(sorted(TASKS))})") from None
+
+
+# ---- per-process cache -------------------------------------------------------------------------------------
+
+_CACHE: dict[tuple, Any] = {}
+
+
+def cached(key: tuple, factory: Callable[[], Any]) -> Any:
+    """``factory()`` computed once per process for ``key`` (models, scenes, calibrations)."""
+    try:
+        return _CACHE[key]
+    except KeyError:
+        value = _CACHE[key] = factory()
+        return value
+
+
+def cache_keys() -> list[tuple]:
+    """The keys cached in this process (for tests and the benchmark)."""
+    return list(_CACHE)
+
+
+# ---- the built-in tasks ------------------------------------------------------------------------------------
+
+_ITEMS = "mpeg4fa.batch.items"
+
+_DECODE_OPTS = ("model_path", "fmt", "unmasked", "beyond", "table_units", "transform_units",
+                "highlevel_amplitude", "mirror", "fapu", "face", "fit", "range_check", "v20_divisor",
+                "strict_bifs", "displacement_order", "scene_format", "lenient", "chunk", "no_exact", "backend",
+                "bake", "max_targets", "usd_skel", "meters_per_unit")
+
+
+def _decode_suffix(options: dict[str, Any]) -> str:
+    return "." + str(options.get("fmt") or "npz").lower()
+
+
+def _render_suffix(options: dict[str, Any]) -> str:
+    return "." + str(options.get("format") or "mp4").lower()
+
+
+register_task(Task(
+    "decode", f"{_ITEMS}:decode_item", _decode_suffix, "Decode FAP streams on a face model to meshes.",
+    cli=("mpeg4fa.cli.decode_cmd", "decode", _DECODE_OPTS), needs=("audio",)))
+register_task(Task(
+    "render", f"{_ITEMS}:render_item", _render_suffix, "Render FAP streams to MP4 videos (or PNG frames).",
+    cli=("mpeg4fa.cli.render_cmd", "render", ("model", "size", "view", "fps", "frame_number", "overlay", "aa")),
+    extra_cli=("mpeg4fa.cli.batch_cmd", "render_extra"), needs=("audio",)))
+register_task(Task(
+    "quality", f"{_ITEMS}:quality_item", ".quality.json", "Lip-sync quality measures of FAP streams.",
+    cli=("mpeg4fa.cli.speech_cmd", "quality", ("lang", "fmt", "alphabet", "tier", "closure_bound",
+                                               "mesh_model")),
+    extra_cli=("mpeg4fa.cli.batch_cmd", "quality_extra"), needs=("timings",)))
+register_task(Task(
+    "convert", f"{_ITEMS}:convert_item", ".fap", "Rewrite FAP streams as canonical version 2.1 (fap convert).",
+    cli=("mpeg4fa.cli.fap_cmd", "convert", ("lenient", "v20_divisor", "range_check", "strict"))))
+register_task(Task(
+    "validate", f"{_ITEMS}:validate_item", ".validate.json",
+    "Check FAP streams against a face model (or face scenes).",
+    cli=("mpeg4fa.cli.validate_cmd", "validate", ("select", "ignore", "no_motion", "face")),
+    extra_cli=("mpeg4fa.cli.batch_cmd", "validate_extra")))
