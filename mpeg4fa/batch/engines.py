@@ -123,10 +123,11 @@ class DaskEngine:
 
     name = "dask"
 
-    def __init__(self, address: str | None = None, workers: int | None = None, max_crashes: int = 3) -> None:
+    def __init__(self, address: str | None = None, workers: int | None = None,
+                 connect_timeout: float = 10.0) -> None:
         self.address = address
+        self.connect_timeout = connect_timeout
         self.workers = int(workers or cpu_count())
-        self.max_crashes = max_crashes
         self.cluster = None
         self.client = None
 
@@ -139,7 +140,7 @@ class DaskEngine:
                                             dashboard_address=None, silence_logs=logging.ERROR)
                 self.client = Client(self.cluster)
             else:
-                self.client = Client(self.address, timeout="10s")
+                self.client = Client(self.address, timeout=f"{self.connect_timeout}s")
                 self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
         except OSError as exc:
             self.__exit__(None)
