@@ -42,6 +42,7 @@ class SerialEngine:
 
     name = "serial"
     workers = 1
+    warm_in_driver = True
 
     def __enter__(self) -> SerialEngine:
         return self
@@ -59,6 +60,7 @@ class LocalEngine:
     the cores)."""
 
     name = "local"
+    warm_in_driver = True   # workers are forked from the driver after the task's warm-up
 
     def __init__(self, workers: int | None = None, max_crashes: int = 3) -> None:
         self.workers = int(workers or cpu_count())

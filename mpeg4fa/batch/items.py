@@ -256,3 +256,45 @@ def validate_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     return figures | {"findings_error": counts["error"], "findings_warning": counts["warning"],
                       "findings_info": counts["info"],
                       "findings": [str(f) for f in findings if f.severity != "info"][:MAX_WARNINGS]}
+
+
+# ---- warm-up -----------------------------------------------------------------------------------------------
+
+def warm(task: str, o: dict) -> None:
+    """Load in this process what the task's items will need (imports, the face model), so that worker
+    processes forked afterwards start with it (the local engine forks after calling this).  No OpenGL
+    context is made here: that is not safe across fork."""
+    from ..model import parse_fapu_option
+
+    if task == "decode":
+        import mpeg4fa.animate  # noqa: F401
+        import mpeg4fa.export  # noqa: F401
+
+        fapu_map = parse_fapu_option(o["fapu"]) if o.get("fapu") else None
+        model = _model(o.get("model_path"), face=o.get("face"), fapu=fapu_map,
+                       displacement_order=o.get("displacement_order", "vertex"), fit=o.get("fit", "ignore"),
+                       scene_format=o.get("scene_format", "auto"), strict_bifs=bool(o.get("strict_bifs")))
+        _warm_decode(model, o.get("backend", "auto"))
+    elif task == "render":
+        _warm_decode(_model(o.get("model")), "auto")
+    elif task == "quality":
+        import mpeg4fa.quality  # noqa: F401
+        import mpeg4fa.speech  # noqa: F401
+
+        if o.get("mesh_model") is not None:
+            _model(o.get("mesh_model") or None)
+    elif task in ("convert", "validate"):
+        import mpeg4fa.fap  # noqa: F401
+
+
+def _warm_decode(model: Any, backend: str) -> None:
+    """Decode one neutral frame with every low-level FAP transmitted: the model's decoding plan and kernel
+    data are built once here (they are cached on the model)."""
+    from ..animate import decode
+    from ..fap import FapStream
+
+    mask = np.zeros((1, 68), bool)
+    mask[0, 2:] = True
+    s = FapStream(fps=25.0, frame_numbers=np.zeros(1, np.int64), mask=mask, values=np.zeros((1, 68), np.float32),
+                  viseme=np.zeros((1, 4), np.int16), expression=np.zeros((1, 6), np.int16))
+    decode(model, s, exact=False, backend=backend)

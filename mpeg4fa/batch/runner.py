@@ -145,6 +145,9 @@ def run_batch(task_name: str, inputs: list[str], out_dir: str | os.PathLike, opt
             if on_start is not None:
                 on_start(len(items), len(todo))
             if todo:
+                if getattr(eng, "warm_in_driver", False):
+                    get_task(task_name).warm_up(opts)   # forked workers inherit the model (and a bad one
+                                                        # is one error here, not one per item)
                 with eng:
                     res.workers = getattr(eng, "workers", res.workers)
                     jobs = [(task_name, {k: v for k, v in it.items() if k != "input_sha256"}, out_dir, opts)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from ..errors import ValidationError
@@ -33,7 +33,8 @@ class Task:
     reads beyond the input path (``"timings"``, ``"audio"``).  cli: ``(module, command attribute,
     (parameter names...))`` of the click command whose options the batch sub-command copies.  extra_cli:
     ``(module, attribute)`` of a callable returning more click parameters (batch-only options).
-    help: one line for ``mpeg4fa batch --help``.
+    help: one line for ``mpeg4fa batch --help``.  warm: ``"module:function"`` loading in the driver what
+    the items need (imports, the face model) before local workers are forked from it.
     """
 
     name: str
@@ -43,7 +44,13 @@ class Task:
     cli: tuple[str, str, tuple[str, ...]] | None = None
     extra_cli: tuple[str, str] | None = None
     needs: tuple[str, ...] = ()
-    defaults: dict[str, Any] = field(default_factory=dict)
+    warm: str | None = None
+
+    def warm_up(self, options: dict[str, Any]) -> None:
+        """Run the task's warm-up (``"module:function"`` called as ``function(name, options)``), if any."""
+        if self.warm:
+            module, _, attr = self.warm.partition(":")
+            getattr(importlib.import_module(module), attr)(self.name, options)
 
     def output_suffix(self, options: dict[str, Any]) -> str:
         """The suffix that replaces the input's last suffix in the output name."""
@@ -94,6 +101,7 @@ def cache_keys() -> list[tuple]:
 # ---- the built-in tasks ------------------------------------------------------------------------------------
 
 _ITEMS = "mpeg4fa.batch.items"
+_WARM = f"{_ITEMS}:warm"
 
 _DECODE_OPTS = ("model_path", "fmt", "unmasked", "beyond", "table_units", "transform_units",
                 "highlevel_amplitude", "mirror", "fapu", "face", "fit", "range_check", "v20_divisor",
@@ -111,21 +119,22 @@ def _render_suffix(options: dict[str, Any]) -> str:
 
 register_task(Task(
     "decode", f"{_ITEMS}:decode_item", _decode_suffix, "Decode FAP streams on a face model to meshes.",
-    cli=("mpeg4fa.cli.decode_cmd", "decode", _DECODE_OPTS), needs=("audio",)))
+    cli=("mpeg4fa.cli.decode_cmd", "decode", _DECODE_OPTS), needs=("audio",), warm=_WARM))
 register_task(Task(
     "render", f"{_ITEMS}:render_item", _render_suffix, "Render FAP streams to MP4 videos (or PNG frames).",
     cli=("mpeg4fa.cli.render_cmd", "render", ("model", "size", "view", "fps", "frame_number", "overlay", "aa")),
-    extra_cli=("mpeg4fa.cli.batch_cmd", "render_extra"), needs=("audio",)))
+    extra_cli=("mpeg4fa.cli.batch_cmd", "render_extra"), needs=("audio",), warm=_WARM))
 register_task(Task(
     "quality", f"{_ITEMS}:quality_item", ".quality.json", "Lip-sync quality measures of FAP streams.",
     cli=("mpeg4fa.cli.speech_cmd", "quality", ("lang", "fmt", "alphabet", "tier", "closure_bound",
                                                "mesh_model")),
-    extra_cli=("mpeg4fa.cli.batch_cmd", "quality_extra"), needs=("timings",)))
+    extra_cli=("mpeg4fa.cli.batch_cmd", "quality_extra"), needs=("timings",), warm=_WARM))
 register_task(Task(
     "convert", f"{_ITEMS}:convert_item", ".fap", "Rewrite FAP streams as canonical version 2.1 (fap convert).",
-    cli=("mpeg4fa.cli.fap_cmd", "convert", ("lenient", "v20_divisor", "range_check", "strict"))))
+    cli=("mpeg4fa.cli.fap_cmd", "convert", ("lenient", "v20_divisor", "range_check", "strict")),
+    warm=_WARM))
 register_task(Task(
     "validate", f"{_ITEMS}:validate_item", ".validate.json",
     "Check FAP streams against a face model (or face scenes).",
     cli=("mpeg4fa.cli.validate_cmd", "validate", ("select", "ignore", "no_motion", "face")),
-    extra_cli=("mpeg4fa.cli.batch_cmd", "validate_extra")))
+    extra_cli=("mpeg4fa.cli.batch_cmd", "validate_extra"), warm=_WARM))

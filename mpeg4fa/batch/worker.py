@@ -60,8 +60,8 @@ def run_item(task_name: str, item: dict[str, Any], out_dir: str, options: dict[s
     """Run one item of ``task_name``; return its record.
 
     Record keys: ``id``, ``input``, ``state`` (``done`` / ``failed``), ``outputs`` ([{path (relative to
-    out_dir), sha256, bytes}]), ``figures``, ``error`` (one positioned line, or None), ``seconds`` (compute
-    time in the worker), ``worker`` (host:pid), ``rss_mb`` (the worker's peak memory).
+    out_dir), sha256, bytes}]), ``figures``, ``error`` (one positioned line, or None), ``seconds`` (time of the
+    task's item function in the worker; checksums and the rest are the batch's overhead), ``worker`` (host:pid), ``rss_mb`` (the worker's peak memory).
     """
     from .tasks import get_task
 
@@ -74,7 +74,10 @@ def run_item(task_name: str, item: dict[str, Any], out_dir: str, options: dict[s
         if out.resolve() == Path(item["path"]).resolve():
             raise ValidationError("the output would overwrite the input", source=item["path"])
         out.parent.mkdir(parents=True, exist_ok=True)
-        figures = task.function()(item, out, options)
+        fn = task.function()
+        t1 = time.perf_counter()
+        figures = fn(item, out, options)
+        rec["seconds"] = round(time.perf_counter() - t1, 6)
         files = figures.pop("files", None) or [out]
         rec["outputs"] = [{"path": Path(os.path.relpath(p, out_dir)).as_posix(), "sha256": sha256_file(p),
                            "bytes": os.path.getsize(p)} for p in files]
@@ -84,7 +87,7 @@ def run_item(task_name: str, item: dict[str, Any], out_dir: str, options: dict[s
         rec["error"] = error_line(exc)
         if not isinstance(exc, (Mpeg4faError, OSError)):
             rec["traceback"] = traceback.format_exc(limit=8)
-    rec["seconds"] = round(time.perf_counter() - t0, 6)
+    rec.setdefault("seconds", round(time.perf_counter() - t0, 6))
     rec["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     rec["rss_mb"] = _rss_mb()
     sys.stdout.flush()
