@@ -73,11 +73,13 @@ def test_convert_quality_validate_match_their_commands(mixed, realdata, tmp_path
     rec = read_records(tmp_path / "qout" / "batch-quality.jsonl")["plums.fap"]
     assert rec["figures"]["bilabial_share"] == json.loads(alone.stdout)["bilabial"]["share"]
     # validate == `mpeg4fa validate --stream S --json` (the default model)
-    r = cli("batch", "validate", str(mixed / "real" / "eyes.fap"), "--out", str(tmp_path / "v"), "--no-motion",
+    # (two items in one process: the second reuses the parsed scene)
+    r = cli("batch", "validate", str(mixed / "real" / "*.fap"), "--out", str(tmp_path / "v"), "--no-motion",
             "--serial")
     assert r.returncode == 0, r.stderr
-    alone = cli("validate", "--stream", str(mixed / "real" / "eyes.fap"), "--json", "--no-motion")
-    assert (tmp_path / "v" / "eyes.validate.json").read_text() == alone.stdout
+    for name in ("eyes", "hate"):
+        alone = cli("validate", "--stream", str(mixed / "real" / f"{name}.fap"), "--json", "--no-motion")
+        assert (tmp_path / "v" / f"{name}.validate.json").read_text() == alone.stdout
 
 
 BAD = "2.1 bad 25 2\n" + " ".join(["0", "0", "1"] + ["0"] * 65) + "\n0 100\n" + \

@@ -139,7 +139,8 @@ class DaskEngine:
         try:
             if self.address is None:
                 self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                            dashboard_address=None, silence_logs=logging.ERROR)
+                                            dashboard_address=None, silence_logs=logging.ERROR,
+                                            env={"MPEG4FA_THREADS": os.environ.get("MPEG4FA_THREADS", "1")})
                 self.client = Client(self.cluster)
             else:
                 self.client = Client(self.address, timeout=f"{self.connect_timeout}s")
@@ -159,6 +160,13 @@ class DaskEngine:
         if self.cluster is not None:
             self.cluster.close()
             self.cluster = None
+
+    def warm(self, task: str, options: dict[str, Any]) -> None:
+        """The task's warm-up on every worker at once (model loading is start-up, not item time); a worker
+        that joins later warms up with its first item."""
+        from .worker import warm_worker
+
+        self.client.run(warm_worker, task, options)
 
     def run(self, jobs: list[Job]) -> Iterator[dict[str, Any]]:
         from distributed import as_completed

@@ -124,10 +124,11 @@ def _sibling_timings(path: str, pattern: str | None) -> str | None:
 
 
 def make_items(entries: list[dict[str, Any]], suffix: str, *, needs: tuple[str, ...] = (),
-               timings: str | None = None) -> list[dict[str, Any]]:
+               timings: str | None = None, base: str | None = None) -> list[dict[str, Any]]:
     """Items from raw entries: duplicates (same resolved path) dropped, ids relative to the common folder,
     outputs named ``id`` with its last suffix replaced by ``suffix``.  Two items with one output name are an
-    error.  ``timings``: a pattern with ``{stem}``/``{name}``/``{dir}`` for items without a timings field
+    error.  ``base``: the folder ids and output names are relative to (default: the inputs' common folder;
+inputs outside it are an error).  ``timings``: a pattern with ``{stem}``/``{name}``/``{dir}`` for items without a timings field
     (else a sibling with a timing-file suffix is used)."""
     seen: set[str] = set()
     unique = []
@@ -139,11 +140,17 @@ def make_items(entries: list[dict[str, Any]], suffix: str, *, needs: tuple[str, 
         unique.append(e)
     if not unique:
         return []
-    parents = [os.path.dirname(os.path.abspath(e["path"])) for e in unique]
-    try:
-        base = os.path.commonpath(parents)
-    except ValueError:  # different drives
-        base = ""
+    if base is not None:
+        base = os.path.abspath(base)
+        for e in unique:
+            if os.path.commonpath([base, os.path.abspath(e["path"])]) != base:
+                raise ValidationError(f"the input is not inside --base {base}", source=e["path"])
+    else:
+        parents = [os.path.dirname(os.path.abspath(e["path"])) for e in unique]
+        try:
+            base = os.path.commonpath(parents)
+        except ValueError:  # different drives
+            base = ""
     items: list[dict[str, Any]] = []
     outputs: dict[str, str] = {}
     for e in unique:

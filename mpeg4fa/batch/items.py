@@ -235,8 +235,10 @@ _SCENE_SUFFIXES = (".wrl", ".bt", ".gz", ".x3dv")
 def validate_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     """``mpeg4fa validate [SCENE] --stream ITEM --json`` for one stream (or ``validate ITEM --json`` for a
     scene), the findings list as a file."""
+    from ..errors import ParseError
     from ..fap import read_fap
     from ..model import default_model_path
+    from ..scene import load as load_scene
     from ..validate import validate
 
     path = item["path"]
@@ -245,7 +247,11 @@ def validate_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     if Path(path).suffix.lower() in _SCENE_SUFFIXES:
         findings = validate(path, **kw)
     else:
-        scene = o.get("scene") or str(default_model_path())
+        scene_path = o.get("scene") or str(default_model_path())
+        try:   # parsed once per process (validate reads, never changes, a Scene)
+            scene: Any = cached(("scene", scene_path), lambda: load_scene(Path(scene_path)))
+        except ParseError:
+            scene = scene_path   # validate reports it as SYN001, as the command does
         findings = validate(scene, stream=path, **kw)
         try:
             figures = stream_figures(read_fap(path))

@@ -33,8 +33,8 @@ HISTOGRAMS = [("frames", "frames"), ("duration_s", "duration (s)"), ("active_fap
 
 
 def collect(out_dir: str | os.PathLike) -> dict[str, Any]:
-    """Every task's records in ``out_dir`` merged per item: ``{"tasks": {task: {done, failed}}, "items":
-    [row]}``; a row has ``id``, ``input``, ``states`` {task: state}, ``figures`` (merged), ``errors``
+    """Every task's records in ``out_dir`` merged per input file (the same file run by several tasks is one
+    row): ``{"tasks": {task: {done, failed}}, "items": [row]}``; a row has ``id``, ``input``, ``states`` {task: state}, ``figures`` (merged), ``errors``
     {task: line}, ``outputs`` {task: [paths]}, ``warnings`` / ``findings`` (lists), ``seconds`` (sum)."""
     rows: dict[str, dict[str, Any]] = {}
     tasks: dict[str, dict[str, int]] = {}
@@ -44,9 +44,12 @@ def collect(out_dir: str | os.PathLike) -> dict[str, Any]:
         tasks[task] = {"done": 0, "failed": 0}
         for ident, rec in recs.items():
             tasks[task][rec["state"]] = tasks[task].get(rec["state"], 0) + 1
-            row = rows.setdefault(ident, {"id": ident, "input": rec.get("input"), "states": {}, "figures": {},
-                                          "errors": {}, "outputs": {}, "warnings": [], "findings": [],
-                                          "seconds": 0.0})
+            key = os.path.realpath(rec["input"]) if rec.get("input") else ident
+            row = rows.setdefault(key, {"id": ident, "input": rec.get("input"), "states": {}, "figures": {},
+                                        "errors": {}, "outputs": {}, "warnings": [], "findings": [],
+                                        "seconds": 0.0})
+            if len(ident) > len(row["id"]):   # the most telling name (relative to the widest common folder)
+                row["id"] = ident
             row["states"][task] = rec["state"]
             row["seconds"] += float(rec.get("seconds") or 0)
             if rec.get("error"):
@@ -103,12 +106,15 @@ def histogram_svg(values: list[float], title: str, bins: int = 12, width: int = 
         return f'<figure class="hist"><figcaption>{esc}</figcaption><p class="none">no values</p></figure>'
     lo, hi = min(vals), max(vals)
     span = hi - lo or 1.0
-    n = bins if hi > lo else 1
+    n = bins
+    if hi == lo:  # one value: one bar in the middle
+        lo, hi = lo - 0.5 * (abs(lo) or 1), hi + 0.5 * (abs(hi) or 1)
+        span = hi - lo
     counts = [0] * n
     for v in vals:
         counts[min(n - 1, int((v - lo) / span * n))] += 1
     top = max(counts)
-    pad_b, pad_t = 18, 6
+    pad_b, pad_t = 18, 16
     bw = (width - 10) / n
     bars = []
     for k, c in enumerate(counts):
@@ -117,28 +123,32 @@ def histogram_svg(values: list[float], title: str, bins: int = 12, width: int = 
         a, b = lo + k * span / n, lo + (k + 1) * span / n
         bars.append(f'<rect x="{x:.1f}" y="{height - pad_b - h:.1f}" width="{max(bw - 2, 1):.1f}" '
                     f'height="{h:.1f}"><title>{a:.4g} – {b:.4g}: {c}</title></rect>')
-    axis = (f'<text x="5" y="{height - 4}" class="ax">{lo:.4g}</text>'
-            f'<text x="{width - 5}" y="{height - 4}" class="ax" text-anchor="end">{hi:.4g}</text>'
-            f'<text x="{width - 5}" y="{pad_t + 8}" class="ax" text-anchor="end">max {top}</text>')
+    lo_v, hi_v = min(vals), max(vals)
+    axis = (f'<text x="5" y="{height - 4}" class="ax">min {lo_v:.3g}</text>'
+            f'<text x="{width - 5}" y="{height - 4}" class="ax" text-anchor="end">max {hi_v:.3g}</text>'
+            f'<text x="{width - 5}" y="10" class="ax" text-anchor="end">tallest bar: {top} files</text>')
     return (f'<figure class="hist"><figcaption>{esc} <span>(n = {len(vals)})</span></figcaption>'
             f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
             f'viewBox="0 0 {width} {height}">{"".join(bars)}{axis}</svg></figure>')
 
 
 _CSS = """
-body{font:14px/1.4 system-ui,sans-serif;margin:24px;color:#1d2330;background:#fafbfc}
-h1{font-size:22px;margin:0 0 4px} .sum{color:#4a5263;margin:0 0 16px}
-.hists{display:flex;flex-wrap:wrap;gap:14px;margin-bottom:18px}
+body{font:13px/1.4 system-ui,sans-serif;margin:20px;color:#1d2330;background:#fafbfc}
+h1{font-size:21px;margin:0 0 4px} .sum{color:#4a5263;margin:0 0 14px}
+.hists{display:flex;flex-wrap:wrap;gap:12px;margin-bottom:16px}
 .hist{margin:0;background:#fff;border:1px solid #dde1e8;border-radius:6px;padding:8px}
-.hist figcaption{font-weight:600;font-size:13px} .hist span{font-weight:400;color:#6b7385}
+.hist figcaption{font-weight:600;font-size:12px} .hist span{font-weight:400;color:#6b7385}
 .hist rect{fill:#4f7bd9} .hist .ax{font-size:10px;fill:#6b7385} .none{color:#999}
-table{border-collapse:collapse;background:#fff;border:1px solid #dde1e8;font-size:13px}
-th,td{padding:4px 8px;border-bottom:1px solid #eceef2;text-align:right;white-space:nowrap}
-th{background:#eef1f6;cursor:pointer;user-select:none;position:sticky;top:0}
+table{border-collapse:collapse;background:#fff;border:1px solid #dde1e8;font-size:12px}
+th,td{padding:4px 7px;border-bottom:1px solid #eceef2;text-align:right;white-space:nowrap;vertical-align:top}
+th{background:#eef1f6;cursor:pointer;user-select:none;position:sticky;top:0;white-space:normal;max-width:78px;
+vertical-align:bottom}
 th.asc::after{content:" ▲"} th.desc::after{content:" ▼"}
-td.l,th.l{text-align:left} tr.failed td{background:#fff1f0} .err{color:#b42318;white-space:normal;text-align:left;
-font-family:ui-monospace,monospace;font-size:12px;max-width:520px} .st-done{color:#1a7f37} .st-failed{color:#b42318}
-details{text-align:left;white-space:normal;max-width:520px} summary{cursor:pointer;color:#4a5263}
+td.l,th.l{text-align:left} th.l{max-width:none} tr.failed td{background:#fff1f0}
+.err{color:#b42318;white-space:normal;font-family:ui-monospace,monospace;font-size:11px;max-width:460px}
+.b{display:inline-block;border-radius:3px;padding:0 4px;margin-right:3px;font-size:11px}
+.b-done{background:#dcf5e3;color:#1a7f37} .b-failed{background:#fde2e0;color:#b42318}
+details{text-align:left;white-space:normal;max-width:360px} summary{cursor:pointer;color:#4a5263}
 details li{font-family:ui-monospace,monospace;font-size:11px}
 """
 
@@ -176,24 +186,24 @@ def render_html(data: dict[str, Any], title: str = "mpeg4fa batch report") -> st
     parts = [f"<h1>{html.escape(title)}</h1>",
              f'<p class="sum">{len(items)} files; ' + "; ".join(
                  f"{t}: {c.get('done', 0)} done, {c.get('failed', 0)} failed" for t, c in sorted(data["tasks"].items()))
-             + f"; {n_fail} files with a failure.</p>", '<div class="hists">']
+             + f"; {n_fail} file{'' if n_fail == 1 else 's'} with a failure.</p>", '<div class="hists">']
     for key, label in HISTOGRAMS:
         vals = [r["seconds"] if key == "seconds" else r["figures"].get(key) for r in items]
         if key != "seconds" and all(v is None for v in vals):
             continue
         parts.append(histogram_svg([v for v in vals if v is not None], label))
     parts.append("</div>")
-    head = ['<th class="l">file</th>'] + [f"<th>{html.escape(t)}</th>" for t in tasks] + \
+    head = ['<th class="l">file</th>', '<th class="l">tasks</th>'] + \
         [f"<th>{html.escape(t)}</th>" for _, t, _ in COLUMNS] + \
-        ['<th>seconds</th>', '<th class="l">video</th>', '<th class="l">errors and findings</th>']
+        ['<th>seconds</th>', '<th class="l">video</th>', '<th class="l">findings and warnings</th>']
     parts.append(f'<table id="corpus"><thead><tr>{"".join(head)}</tr></thead><tbody>')
     for r in items:
         failed = "failed" in r["states"].values()
-        cells = [_cell(html.escape(r["id"]), r["id"], "l")]
-        for t in tasks:
-            st = r["states"].get(t, "")
-            mark = {"done": "✓ done", "failed": "✗ failed"}.get(st, "–")
-            cells.append(_cell(f'<span class="st-{st}">{mark}</span>', st))
+        errs = "".join(f'<div class="err">{html.escape(t)}: {html.escape(e)}</div>' for t, e in r["errors"].items())
+        cells = [_cell(html.escape(r["id"]) + errs, r["id"], "l")]
+        badges = "".join(f'<span class="b b-{html.escape(st)}">{"✓" if st == "done" else "✗"} {html.escape(t)}</span>'
+                         for t, st in sorted(r["states"].items()))
+        cells.append(_cell(badges, ",".join(f"{t}:{st}" for t, st in sorted(r["states"].items())), "l"))
         for k, _, f in COLUMNS:
             v = r["figures"].get(k)
             cells.append(_cell(_fmt(v, f), v))
@@ -205,13 +215,12 @@ def render_html(data: dict[str, Any], title: str = "mpeg4fa batch report") -> st
             cells.append(_cell(f'<a href="{href}">{label}</a>', vid, "l"))
         else:
             cells.append(_cell("", "", "l"))
-        notes = [f"{html.escape(t)}: {html.escape(e)}" for t, e in r["errors"].items()]
-        body = "<br>".join(notes)
         extra = r["findings"] + r["warnings"]
+        body = ""
         if extra:
             lis = "".join(f"<li>{html.escape(x)}</li>" for x in extra[:50])
-            body += f"<details><summary>{len(extra)} findings / warnings</summary><ul>{lis}</ul></details>"
-        cells.append(f'<td class="err">{body}</td>')
+            body = f"<details><summary>{len(extra)}</summary><ul>{lis}</ul></details>"
+        cells.append(_cell(body, len(extra), "l"))
         parts.append(f'<tr class="{"failed" if failed else "ok"}">{"".join(cells)}</tr>')
     parts.append("</tbody></table>")
     return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>'

@@ -28,7 +28,8 @@ class BatchResult:
     """What a batch did.  ``total`` items in the inputs: ``done`` (now done, ``skipped`` of them already
     done before this run), ``failed`` (``failed_skipped`` of them failed before and were not retried),
     ``left`` (not run: interrupted).  ``records``: this run's item records.  ``seconds``: wall time of the
-    run (engine start included), ``engine_seconds``: from the first submission to the last result."""
+    run (engine start and warm-up included), ``engine_seconds``: from the first submission to the last
+    result."""
 
     task: str
     out_dir: str
@@ -81,12 +82,13 @@ def clean_options(options: dict[str, Any] | None) -> dict[str, Any]:
 
 
 def plan(task_name: str, inputs: list[str], out_dir: str | os.PathLike, options: dict[str, Any] | None = None,
-         *, retry_failed: bool = False, timings: str | None = None) -> tuple[list[dict], list[dict], Manifest]:
+         *, retry_failed: bool = False, timings: str | None = None,
+         base: str | None = None) -> tuple[list[dict], list[dict], Manifest]:
     """(all items, items to run, the open manifest).  Raises for inputs that name nothing."""
     task = get_task(task_name)
     opts = clean_options(options)
     entries = expand(list(inputs))
-    items = make_items(entries, task.output_suffix(opts), needs=task.needs, timings=timings)
+    items = make_items(entries, task.output_suffix(opts), needs=task.needs, timings=timings, base=base)
     if not items:
         raise ValidationError("no input files", source=", ".join(inputs) or "INPUTS")
     manifest = Manifest(out_dir, task_name, opts)
@@ -121,12 +123,14 @@ def make_engine(engine: str = "local", workers: int | None = None, scheduler: st
 
 def run_batch(task_name: str, inputs: list[str], out_dir: str | os.PathLike, options: dict[str, Any] | None = None,
               *, engine: Any = "local", workers: int | None = None, scheduler: str | None = None,
-              retry_failed: bool = False, timings: str | None = None, report: bool = True,
+              retry_failed: bool = False, timings: str | None = None, base: str | None = None,
+              report: bool = True,
               on_start: Callable[[int, int], None] | None = None,
               on_item: Callable[[dict[str, Any]], None] | None = None) -> BatchResult:
     """Run ``task_name`` over ``inputs`` (files, globs, manifests) into ``out_dir``; resume from its manifest.
 
-    engine: ``"serial"``, ``"local"``, ``"dask"`` or an engine object.  on_start(total, to_run) is called
+    engine: ``"serial"``, ``"local"``, ``"dask"`` or an engine object.  base: the folder output names are
+    relative to (default: the inputs' common folder).  on_start(total, to_run) is called
     before the first item, on_item(record) after each.  KeyboardInterrupt stops the batch after recording
     what finished (the reports are still written) and propagates, with the partial result on the exception
     as ``exc.batch_result``.
@@ -134,7 +138,8 @@ def run_batch(task_name: str, inputs: list[str], out_dir: str | os.PathLike, opt
     t0 = time.perf_counter()
     out_dir = str(out_dir)
     Path(out_dir).mkdir(parents=True, exist_ok=True)
-    items, todo, manifest = plan(task_name, inputs, out_dir, options, retry_failed=retry_failed, timings=timings)
+    items, todo, manifest = plan(task_name, inputs, out_dir, options, retry_failed=retry_failed, timings=timings,
+                                  base=base)
     eng = make_engine(engine, workers, scheduler) if isinstance(engine, str) or scheduler else engine
     res = BatchResult(task_name, out_dir, eng.name, getattr(eng, "workers", 1), total=len(items))
     opts = clean_options(options)
@@ -150,6 +155,8 @@ def run_batch(task_name: str, inputs: list[str], out_dir: str | os.PathLike, opt
                                                         # is one error here, not one per item)
                 with eng:
                     res.workers = getattr(eng, "workers", res.workers)
+                    if hasattr(eng, "warm"):
+                        eng.warm(task_name, opts)
                     jobs = [(task_name, {k: v for k, v in it.items() if k != "input_sha256"}, out_dir, opts)
                             for it in todo]
                     t1 = time.perf_counter()

@@ -51,9 +51,19 @@ def _rss_mb() -> float:
 
 def init_worker() -> None:
     """Process-pool initializer: Ctrl-C is the driver's business (it stops the batch and keeps the
-    manifest); workers finish or are stopped by it."""
+    manifest); workers finish or are stopped by it.  The decode kernel runs one thread per worker (the
+    engine already runs one worker per core), unless MPEG4FA_THREADS says otherwise."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+    os.environ.setdefault("MPEG4FA_THREADS", "1")   # one process per core: no decode threads on top
+
+
+def warm_worker(task_name: str, options: dict[str, Any]) -> int:
+    """Run the task's warm-up in this (worker) process; returns the pid (for ``Client.run``)."""
+    from .tasks import get_task
+
+    get_task(task_name).warm_up(options)
+    return os.getpid()
 
 
 def run_item(task_name: str, item: dict[str, Any], out_dir: str, options: dict[str, Any]) -> dict[str, Any]:

@@ -37,7 +37,7 @@ def validate_extra() -> list[click.Parameter]:
                               "scene inputs (.wrl/.bt) are validated themselves.")]
 
 
-_COMMON_OPTIONS = ("out", "dask", "scheduler", "workers", "serial", "retry_failed", "as_json", "quiet",
+_COMMON_OPTIONS = ("out", "base", "dask", "scheduler", "workers", "serial", "retry_failed", "as_json", "quiet",
                    "show_progress")
 
 
@@ -46,6 +46,9 @@ def _common_params() -> list[click.Parameter]:
         click.Argument(["inputs"], nargs=-1, required=True),
         click.Option(["--out", "out"], required=True, type=click.Path(file_okay=False),
                      help="Batch folder: outputs (same names as the inputs), manifest, reports."),
+        click.Option(["--base", "base"], type=click.Path(file_okay=False), default=None,
+                     help="Name outputs relative to this folder (default: the inputs' common folder); "
+                          "use the same for every task run into one batch folder."),
         click.Option(["--dask", "dask"], type=click.Choice(["local"]), default=None,
                      help="Run on a dask.distributed LocalCluster started for this batch."),
         click.Option(["--scheduler", "scheduler"], default=None, metavar="tcp://HOST:PORT",
@@ -150,6 +153,7 @@ def _run(task_name: str, **kw: Any) -> None:
         with bar:
             res = run_batch(task_name, inputs, common["out"], kw, engine=engine, workers=common["workers"],
                             scheduler=common["scheduler"], retry_failed=common["retry_failed"], timings=timings,
+                            base=common["base"],
                             on_start=bar.start, on_item=bar.item)
     except KeyboardInterrupt as exc:
         res = getattr(exc, "batch_result", None)
