@@ -39,7 +39,7 @@ def test_three_engines_give_the_bytes_of_the_single_command(mixed, tmp_path):
         out = tmp_path / engine
         r = cli("batch", "decode", str(mixed / "**" / "*.fap"), "--out", str(out), *extra)
         assert r.returncode == 0, r.stderr
-        assert f"6 items: 6 done, 0 failed" in r.stderr and f"on {engine}" in r.stderr
+        assert "6 items: 6 done, 0 failed" in r.stderr and f"on {engine}" in r.stderr
         sums[engine] = checksums(out / "batch-decode.jsonl")
         for ident, sha in sums[engine].items():  # the manifest's checksums are the files' checksums
             assert sha256_file(out / Path(ident).with_suffix(".npz")) == sha
@@ -174,3 +174,32 @@ def test_json_output_and_manifest_records_once(tmp_path):
     assert {rec["state"] for rec in data["records"]} == {"done"}
     ids = [rec["id"] for rec in records(tmp_path / "o" / "batch-convert.jsonl")]
     assert sorted(ids) == sorted(set(ids))
+
+
+def test_report_merges_tasks_per_file_and_histograms(tmp_path):
+    import re
+
+    import numpy as np
+
+    from mpeg4fa.batch.report import histogram_svg
+
+    src = tmp_path / "in"
+    corpus(src / "sub", 3)
+    out = tmp_path / "out"
+    run_batch("convert", [str(src / "sub" / "*.fap")], out, {}, engine="serial")            # ids gen_00k.fap
+    run_batch("validate", [str(src / "sub" / "*.fap")], out, {"no_motion": True}, engine="serial", base=str(src))
+    data = json.loads((out / "report.json").read_text())
+    assert len(data["items"]) == 3                       # one row per input file, whatever the names
+    row = data["items"][0]
+    assert row["id"] == "sub/gen_000.fap" and row["states"] == {"convert": "done", "validate": "done"}
+    assert (out / "sub" / "gen_000.validate.json").is_file() and (out / "gen_000.fap").is_file()
+    page = (out / "report.html").read_text()
+    assert "addEventListener('click'" in page and page.count("<tr class=") == 3
+    assert 'data-v="12"' in page                         # numeric sort keys (frames)
+    # the bars count what numpy.histogram counts over the same bins
+    vals = [1, 2, 2, 3, 7, 9, 9, 9, 10]
+    svg = histogram_svg(vals, "x", bins=4)
+    heights = [float(h) for h in re.findall(r'height="([0-9.]+)"><title>', svg)]
+    counts = [int(c) for c in re.findall(r": (\d+)</title>", svg)]
+    assert counts == np.histogram(vals, bins=4)[0].tolist()
+    assert heights.index(max(heights)) == counts.index(max(counts))

@@ -63,7 +63,7 @@ def main() -> int:
     if args.png:
         chromium = shutil.which("chromium") or "/usr/bin/chromium"
         args.png.parent.mkdir(parents=True, exist_ok=True)
-        subprocess.run([chromium, *CHROMIUM_FLAGS, f"--screenshot={args.png.resolve()}", "--window-size=1600,1000",
+        subprocess.run([chromium, *CHROMIUM_FLAGS, f"--screenshot={args.png.resolve()}", "--window-size=1720,900",
                         (report / "report.html").resolve().as_uri()], check=True, capture_output=True)
         print(f"screenshot: {args.png}")
     return 0

@@ -128,8 +128,8 @@ def make_items(entries: list[dict[str, Any]], suffix: str, *, needs: tuple[str, 
     """Items from raw entries: duplicates (same resolved path) dropped, ids relative to the common folder,
     outputs named ``id`` with its last suffix replaced by ``suffix``.  Two items with one output name are an
     error.  ``base``: the folder ids and output names are relative to (default: the inputs' common folder;
-inputs outside it are an error).  ``timings``: a pattern with ``{stem}``/``{name}``/``{dir}`` for items without a timings field
-    (else a sibling with a timing-file suffix is used)."""
+    inputs outside it are an error).  ``timings``: a pattern with ``{stem}``/``{name}``/``{dir}`` for items
+    without a timings field (else a sibling with a timing-file suffix is used)."""
     seen: set[str] = set()
     unique = []
     for e in entries:

@@ -34,8 +34,9 @@ HISTOGRAMS = [("frames", "frames"), ("duration_s", "duration (s)"), ("active_fap
 
 def collect(out_dir: str | os.PathLike) -> dict[str, Any]:
     """Every task's records in ``out_dir`` merged per input file (the same file run by several tasks is one
-    row): ``{"tasks": {task: {done, failed}}, "items": [row]}``; a row has ``id``, ``input``, ``states`` {task: state}, ``figures`` (merged), ``errors``
-    {task: line}, ``outputs`` {task: [paths]}, ``warnings`` / ``findings`` (lists), ``seconds`` (sum)."""
+    row): ``{"tasks": {task: {done, failed}}, "items": [row]}``; a row has ``id``, ``input``, ``states`` {task:
+    state}, ``figures`` (merged), ``errors`` {task: line}, ``outputs`` {task: [paths]}, ``warnings`` /
+    ``findings`` (lists), ``seconds`` (sum)."""
     rows: dict[str, dict[str, Any]] = {}
     tasks: dict[str, dict[str, int]] = {}
     for mf in sorted(Path(out_dir).glob("batch-*.jsonl")):
@@ -180,7 +181,6 @@ def _cell(text: str, value: Any = None, cls: str = "") -> str:
 
 def render_html(data: dict[str, Any], title: str = "mpeg4fa batch report") -> str:
     """The report page (a complete HTML document)."""
-    tasks = sorted(data["tasks"])
     items = data["items"]
     n_fail = sum(1 for r in items if "failed" in r["states"].values())
     parts = [f"<h1>{html.escape(title)}</h1>",

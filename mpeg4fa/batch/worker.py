@@ -71,8 +71,8 @@ def run_item(task_name: str, item: dict[str, Any], out_dir: str, options: dict[s
 
     Record keys: ``id``, ``input``, ``state`` (``done`` / ``failed``), ``outputs`` ([{path (relative to
     out_dir), sha256, bytes}]), ``figures``, ``error`` (one positioned line, or None), ``seconds`` (time of the
-    task's item function in the worker; checksums and the rest are the batch's overhead), ``worker`` (host:pid), ``rss_mb`` (the worker's peak memory).
-    """
+    task's item function in the worker; checksums and the rest are the batch's overhead), ``worker`` (host:pid),
+    ``rss_mb`` (the worker's peak memory)."""
     from .tasks import get_task
 
     t0 = time.perf_counter()
