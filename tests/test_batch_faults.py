@@ -65,7 +65,7 @@ def test_dask_worker_killed_mid_batch(streams, reference, tmp_path):
             killed.append(pid)
 
         out = tmp_path / "out"
-        res = run_batch("decode", [str(streams / "*.fap")], out, {}, engine=DaskEngine(cluster.scheduler_address),
+        res = run_batch("decode", [str(streams / "*.fap")], out, {}, engine=DaskEngine(client=client),
                         on_item=kill_one)
         assert killed
         assert (res.done, res.failed, res.left) == (N, 0, 0)

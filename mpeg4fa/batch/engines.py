@@ -71,7 +71,10 @@ class LocalEngine:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
-        return ProcessPoolExecutor(max_workers=self.workers, mp_context=mp.get_context("fork"),
+        # fork: the workers start with what the driver's warm-up loaded (where there is no fork, they load
+        # it with their first item)
+        method = "fork" if "fork" in mp.get_all_start_methods() else None
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=mp.get_context(method),
                                    initializer=init_worker)
 
     def __enter__(self) -> LocalEngine:
@@ -121,21 +124,28 @@ class LocalEngine:
 class DaskEngine:
     """A Dask cluster: ``address=None`` starts a ``dask.distributed.LocalCluster`` of ``workers`` processes
     (one thread each); ``address="tcp://HOST:PORT"`` connects to an existing scheduler, whose workers must
-    have mpeg4fa installed and see the inputs and the batch folder at the same paths."""
+    have mpeg4fa installed and see the inputs and the batch folder at the same paths; ``client=`` uses a
+    ``distributed.Client`` the caller already has (and leaves it open)."""
 
     name = "dask"
 
     def __init__(self, address: str | None = None, workers: int | None = None,
-                 connect_timeout: float = 10.0) -> None:
+                 connect_timeout: float = 10.0, client: Any = None) -> None:
         self.address = address
         self.connect_timeout = connect_timeout
         self.workers = int(workers or cpu_count())
         self.cluster = None
         self.client = None
+        self._given = client   # a distributed.Client the caller owns (not closed here)
 
     def __enter__(self) -> DaskEngine:
         from distributed import Client, LocalCluster
 
+        if self._given is not None:
+            self.client = self._given
+            self.address = self.client.scheduler.address
+            self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
+            return self
         try:
             if self.address is None:
                 self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
@@ -155,7 +165,8 @@ class DaskEngine:
 
     def __exit__(self, *exc: Any) -> None:
         if self.client is not None:
-            self.client.close()
+            if self.client is not self._given:
+                self.client.close()
             self.client = None
         if self.cluster is not None:
             self.cluster.close()

@@ -5,7 +5,8 @@ Every function is ``fn(item, out_path, options) -> figures``: ``item`` is a dict
 ``audio`` where the task needs them), ``out_path`` the output file (its folder exists), ``options`` the
 command's options by their click parameter names.  Outputs are written atomically and are byte for byte what
 the single-file command writes.  Figures are JSON-ready: ``frames``, ``fps``, ``duration_s``,
-``active_faps``, ``ranges_exceeded`` (FAPs with values outside their documented range, D10) plus the task's.
+``active_faps``, ``ranges_exceeded`` (FAPs with values outside their documented range, D10) plus the task's;
+``files`` (popped by the worker) lists the output files when a format writes several.
 """
 
 from __future__ import annotations
@@ -124,7 +125,7 @@ def decode_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
                 diags.extend(piece.warnings)
                 yield piece
 
-        write(chunks(), out_path, format="npz")
+        files = write(chunks(), out_path, format="npz")
     else:
         anim = decode_all(model, stream, **opts)
         diags.extend(anim.warnings)
@@ -134,8 +135,8 @@ def decode_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
         wopts = {k: v for k, v in wopts.items() if v not in (None, False)}
         if fmt_entry.module == "mpeg4fa.export.gltf":
             wopts["diagnostics"] = diags
-        write(anim, out_path, format=fmt_entry.name, **wopts)
-    return stream_figures(stream) | _warnings(diags)
+        files = write(anim, out_path, format=fmt_entry.name, **wopts)
+    return stream_figures(stream) | _warnings(diags) | {"files": [str(p) for p in files or [out_path]]}
 
 
 # ---- render ------------------------------------------------------------------------------------------------
