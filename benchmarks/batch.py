@@ -10,8 +10,8 @@ Printed:
   processes (``--workers``, default 2) and a Dask LocalCluster of as many workers: wall time, the speed-up over
   one process (goal ≥ 1.7× on 2 cores) with and without the engine's start-up;
 * per-item overhead of the machinery (submission, result transfer, checksums, manifest line): the engine's
-  wall time × workers − Σ item function times, per item, measured on the ``convert`` task with one local
-  worker (goal < 50 ms);
+  wall time − Σ item function times, per item, measured on the ``convert`` task with one worker, local and
+  Dask (goal < 50 ms);
 * peak memory per worker (ru_maxrss of each worker process);
 * that every engine wrote the same bytes (checksums);
 * the CPU model, the cores and the load average (the machine may be shared: figures under load say so).
@@ -112,18 +112,20 @@ def main() -> int:
         print(f"one process:        {t_serial:7.2f} s  ({r_serial.done} done; Σ item time {compute:.2f} s)")
         for name, t, r in ((f"local ×{w} processes", t_local, r_local), (f"Dask LocalCluster ×{w}", t_dask, r_dask)):
             start = t - r.engine_seconds
+            fn = sum(x["seconds"] for x in r.records)
             print(f"{name:20s}{t:7.2f} s  speed-up {t_serial / t:4.2f}×  (goal ≥ 1.7× on 2 cores); without the "
-                  f"engine start-up ({start:.2f} s): {t_serial / r.engine_seconds:4.2f}×")
+                  f"engine start-up ({start:.2f} s): {t_serial / r.engine_seconds:4.2f}×; Σ item time {fn:.2f} s")
         print(f"same bytes on the three engines: {'yes' if same else 'NO'}")
         for name, r in (("local", r_local), ("dask", r_dask)):
             rss = per_worker_rss(r)
             print(f"peak memory per worker ({name}): " + ", ".join(f"{v:.0f} MiB" for v in sorted(rss.values())))
-        # per-item overhead: many tiny items on one local worker (convert: ~ms of work each)
-        t_conv, r_conv = run(LocalEngine(1), "convert", inputs, tmp / "o4", {})
-        fn = sum(r["seconds"] for r in r_conv.records)
-        over = (r_conv.engine_seconds - fn) / max(1, len(r_conv.records))
-        print(f"per-item overhead: {1000 * over:.1f} ms  (goal < 50 ms; convert on 1 local worker: "
-              f"{r_conv.engine_seconds:.2f} s for {len(r_conv.records)} items, Σ item time {fn:.2f} s)")
+        # per-item overhead: many tiny items on one worker (convert: ~ms of work each)
+        for name, eng in (("local", LocalEngine(1)), ("Dask", DaskEngine(None, 1))):
+            t_conv, r_conv = run(eng, "convert", inputs, tmp / "o4", {})
+            fn = sum(r["seconds"] for r in r_conv.records)
+            over = (r_conv.engine_seconds - fn) / max(1, len(r_conv.records))
+            print(f"per-item overhead ({name}): {1000 * over:.1f} ms  (goal < 50 ms; convert on 1 {name} worker: "
+                  f"{r_conv.engine_seconds:.2f} s for {len(r_conv.records)} items, Σ item time {fn:.2f} s)")
         print(f"load average after: {load()}  (a load above the core count means other work shared the CPUs)")
         return 0 if same else 1
     finally:

@@ -48,7 +48,8 @@ def _once_each(manifest: Path) -> None:
 
 def test_dask_worker_killed_mid_batch(streams, reference, tmp_path):
     """A real LocalCluster (scheduler, 2 worker processes under nannies): one worker is SIGKILLed while it
-    runs an item; the batch finishes with every item done exactly once and the reference bytes."""
+    runs an item (two items per Dask task); the batch finishes with every item done exactly once and the
+    reference bytes."""
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                       silence_logs=50) as cluster, Client(cluster) as client:
         pids = client.run(os.getpid)
@@ -65,7 +66,7 @@ def test_dask_worker_killed_mid_batch(streams, reference, tmp_path):
             killed.append(pid)
 
         out = tmp_path / "out"
-        res = run_batch("decode", [str(streams / "*.fap")], out, {}, engine=DaskEngine(client=client),
+        res = run_batch("decode", [str(streams / "*.fap")], out, {}, engine=DaskEngine(client=client, chunk=2),
                         on_item=kill_one)
         assert killed
         assert (res.done, res.failed, res.left) == (N, 0, 0)

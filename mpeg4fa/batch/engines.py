@@ -17,7 +17,7 @@ from collections.abc import Iterator
 from typing import Any
 
 from ..errors import ValidationError
-from .worker import init_worker, run_item
+from .worker import init_worker, run_item, run_items
 
 Job = tuple[str, dict[str, Any], str, dict[str, Any]]
 
@@ -130,7 +130,8 @@ class DaskEngine:
     name = "dask"
 
     def __init__(self, address: str | None = None, workers: int | None = None,
-                 connect_timeout: float = 10.0, client: Any = None) -> None:
+                 connect_timeout: float = 10.0, client: Any = None, chunk: int | None = None) -> None:
+        self.chunk = chunk
         self.address = address
         self.connect_timeout = connect_timeout
         self.workers = int(workers or cpu_count())
@@ -139,6 +140,7 @@ class DaskEngine:
         self._given = client   # a distributed.Client the caller owns (not closed here)
 
     def __enter__(self) -> DaskEngine:
+        import dask
         from distributed import Client, LocalCluster
 
         if self._given is not None:
@@ -148,9 +150,14 @@ class DaskEngine:
             return self
         try:
             if self.address is None:
-                self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                            dashboard_address=None, silence_logs=logging.ERROR,
-                                            env={"MPEG4FA_THREADS": os.environ.get("MPEG4FA_THREADS", "1")})
+                # Dask's nannies set MALLOC_TRIM_THRESHOLD_=65536 in their workers: glibc then hands freed
+                # frame buffers back to the kernel and faults them in again for the next item (decode items
+                # took 40 % longer here).  Our workers keep glibc's default.
+                with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+                    self.cluster = LocalCluster(
+                        n_workers=self.workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                        silence_logs=logging.ERROR,
+                        env={"MPEG4FA_THREADS": os.environ.get("MPEG4FA_THREADS", "1")})
                 self.client = Client(self.cluster)
             else:
                 self.client = Client(self.address, timeout=f"{self.connect_timeout}s")
@@ -179,25 +186,37 @@ class DaskEngine:
 
         self.client.run(warm_worker, task, options)
 
+    def chunk_size(self, n: int) -> int:
+        """Items per Dask task: ``chunk``, or about eight tasks per worker, at most 16 items (a lost worker
+        costs its chunk's rerun; the progress bar moves by chunks)."""
+        if self.chunk:
+            return max(1, int(self.chunk))
+        return max(1, min(16, n // (8 * max(1, self.workers))))
+
     def run(self, jobs: list[Job]) -> Iterator[dict[str, Any]]:
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
-        by_key: dict[str, Job] = {}
+        k = self.chunk_size(len(jobs))
+        chunks = [jobs[i:i + k] for i in range(0, len(jobs), k)]
+        by_key: dict[str, list[Job]] = {}
         futures = []
-        for job in jobs:
-            fut = self.client.submit(run_item, *job, pure=False,
-                                     key=f"mpeg4fa-{job[0]}-{job[1]['id']}-{os.urandom(4).hex()}")
-            by_key[fut.key] = job
+        for chunk in chunks:
+            first = chunk[0]
+            fut = self.client.submit(run_items, chunk, pure=False,
+                                     key=f"mpeg4fa-{first[0]}-{first[1]['id']}+{len(chunk) - 1}-"
+                                         f"{os.urandom(4).hex()}")
+            by_key[fut.key] = chunk
             futures.append(fut)
         try:
             for fut in as_completed(futures):
-                job = by_key[fut.key]
+                chunk = by_key[fut.key]
                 try:
-                    rec = fut.result()
+                    recs = fut.result()
                 except KilledWorker:
-                    rec = _crash_record(job, "its worker process died too often (Dask KilledWorker)")
+                    recs = [_crash_record(job, "its worker process died too often (Dask KilledWorker)")
+                            for job in chunk]
                 fut.release()
-                yield rec
+                yield from recs
         finally:
             self.client.cancel([f for f in futures if not f.done()])

@@ -102,3 +102,9 @@ def run_item(task_name: str, item: dict[str, Any], out_dir: str, options: dict[s
     rec["rss_mb"] = _rss_mb()
     sys.stdout.flush()
     return rec
+
+
+def run_items(jobs: list[tuple]) -> list[dict[str, Any]]:
+    """:func:`run_item` for several jobs in one call (one Dask task for a few items: the scheduler's
+    per-task cost is paid once per chunk)."""
+    return [run_item(*job) for job in jobs]
