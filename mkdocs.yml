@@ -30,6 +30,7 @@ nav:
   - BIFS node types: bifs.md
   - Languages and audio: languages.md
   - Web player: web.md
+  - Batch and Dask: batch.md
   - Performance: performance.md
   - Testing: testing.md
 exclude_docs: |
