@@ -242,7 +242,7 @@ def decode_in_process(scene: Path, stream: Path | None, options: Mapping[str, An
     """Decode with mpeg4fa's Python API: ``scene.load`` → ``FaceModel.from_scene`` → ``read_fap`` →
     ``decode``.  Each option goes to every stage that has a parameter of that name (the rest to ``decode``)."""
     from . import decode as api_decode
-    from .fap import read_fap
+    from .fba.streams import read_stream as read_fap   # .fap or FBA bitstream (by its start code)
     from .model import FaceModel
     from .scene import load as load_scene
 

@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from ._common import echo_json, json_option, progress
+from ._fba import fba_read_options
 from .export_cmd import export_options, export_animation, format_summary
 
 
@@ -75,15 +76,16 @@ def _token_columns(diags, stream_path) -> None:
 @click.option("--no-exact", is_flag=True, help="Skip the morph-target form (npz only needs baked points).")
 @click.option("--backend", type=click.Choice(["auto", "kernel", "numpy"]), default="auto", show_default=True,
               help="Batch geometry: the compiled kernel (auto: when built) or numpy GEMMs; same results.")
+@fba_read_options
 @export_options(with_format=False)
 @json_option
 @click.option("--progress/--no-progress", "show_progress", default=True, help="Progress bar on stderr.")
 @click.option("-q", "--quiet", is_flag=True, help="Do not print warnings.")
 def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, transform_units, highlevel_amplitude,
            mirror, fapu, face, fit, range_check, v20_divisor, strict_bifs, displacement_order, scene_format,
-           lenient, chunk, no_exact, backend, bake, max_targets, usd_skel, audio, meters_per_unit, as_json, show_progress,
-           quiet):
-    """Decode STREAM (.fap) on a face model and write meshes per frame (NPZ layout: docs/decoder.md).
+           lenient, chunk, no_exact, backend, alphabet_defaults, legacy_start_codes, bake, max_targets, usd_skel,
+           audio, meters_per_unit, as_json, show_progress, quiet):
+    """Decode STREAM (.fap, or an FBA bitstream recognised by its start code) on a face model and write meshes per frame (NPZ layout: docs/decoder.md).
 
     Without STREAM, the scene's FAP node is decoded as one frame (D17).
     """
@@ -103,15 +105,17 @@ def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, trans
                  and mirror == "off")
     fap_stream = None
     if stream is not None and not streaming:
-        from ..fap import read_fap
+        from ..fba.streams import read_stream
 
-        fap_stream = read_fap(stream, lenient=lenient, range_check=range_check, v20_divisor=v20_divisor)
+        fap_stream = read_stream(stream, lenient=lenient, range_check=range_check, v20_divisor=v20_divisor,
+                                 alphabet_defaults=alphabet_defaults, legacy_start_codes=legacy_start_codes)
         diags += list(fap_stream.warnings)
     if fmt_entry.name == "npz":
         if streaming:
-            from ..fap import iter_fap
+            from ..fba.streams import iter_stream
 
-            source = iter_fap(stream, chunk, lenient=lenient, range_check=range_check, v20_divisor=v20_divisor)
+            source = iter_stream(stream, chunk, lenient=lenient, range_check=range_check, v20_divisor=v20_divisor,
+                                 alphabet_defaults=alphabet_defaults, legacy_start_codes=legacy_start_codes)
             n_chunks = None
         else:
             source = fap_stream

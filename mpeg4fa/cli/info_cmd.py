@@ -8,6 +8,7 @@ from __future__ import annotations
 import click
 
 from ._common import echo_json, json_option
+from ._fba import fba_read_options
 
 
 def _fap_info(path: str, as_json: bool) -> None:
@@ -34,10 +35,21 @@ def _fap_info(path: str, as_json: bool) -> None:
 @click.option("--format", "fmt", type=click.Choice(["auto", "vrml", "bt"]), default="auto", show_default=True,
               help="Scene format (D9: auto detects the '#VRML V2.0 utf8' header, else BT).")
 @click.option("--strict-bifs", is_flag=True, help="Refuse FAP/FDP field-name aliases (D17).")
+@fba_read_options
 @json_option
-def info(path: str, fmt: str, strict_bifs: bool, as_json: bool) -> None:
+def info(path: str, fmt: str, strict_bifs: bool, alphabet_defaults: str, legacy_start_codes: str,
+         as_json: bool) -> None:
     """Summarise PATH: meshes (vertices, faces), DEF names, Transforms, FDP feature points, FaceDefTables per
-    FAP and warnings; a .fap file gets the FAP stream summary."""
+    FAP and warnings; a .fap file gets the FAP stream summary, an FBA bitstream (recognised by its start code)
+    that summary plus planes, intra planes, quantisation and bit rate."""
+    from ..fba.streams import sniff
+
+    if sniff(path):
+        from ..fba.streams import describe_fba, describe_fba_text
+
+        d = describe_fba(path, alphabet_defaults=alphabet_defaults, legacy_start_codes=legacy_start_codes)
+        echo_json(d) if as_json else click.echo(describe_fba_text(d))
+        return
     if path.lower().endswith(".fap"):
         _fap_info(path, as_json)
         return

@@ -31,7 +31,9 @@ def _progress_bar(enabled: bool, description: str):
 def _decode(stream_path: str, model):
     import mpeg4fa
 
-    st = mpeg4fa.read_fap(stream_path)
+    from ..fba.streams import read_stream
+
+    st = read_stream(stream_path)   # .fap or FBA bitstream (by its start code)
     return st, mpeg4fa.decode(model, st, exact=False)  # the renderer needs the baked points only
 
 

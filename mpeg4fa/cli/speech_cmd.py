@@ -51,7 +51,8 @@ def _summary(stream, timings) -> dict:
 
 @click.command("lipsync")
 @click.argument("timings", type=click.Path(exists=True, dir_okay=False))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output .fap file.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="Output .fap file (or an FBA bitstream for a .fba suffix).")
 @_fps_option
 @_lang_option
 @_timing_options
@@ -61,13 +62,13 @@ def _summary(stream, timings) -> dict:
 @json_option
 def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, as_json):
     """Phoneme timings (plain, .pho, TextGrid, espeak/Polly/Azure JSON) -> low-level FAP stream (.fap)."""
-    from ..fap import write_fap
+    from ..fba.streams import write_stream
     from ..speech import lipsync as run
 
     t = _read(timings, fmt, alphabet, tier)
     cal = _calibrated(model_path)[1] if model_path else {}
     stream = run(t, fps=fps, lang=lang, visemes=visemes, **cal)
-    write_fap(stream, output)
+    write_stream(stream, output)     # .fba suffix: FBA bitstream (D15)
     info = _summary(stream, t) | {"output": output}
     if as_json:
         echo_json(info)
@@ -79,7 +80,8 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
 @click.command("say")
 @click.argument("text")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Output .mp4 (rendered with audio), .fap or .wav (both files are written: stream + audio).")
+              help="Output .mp4 (rendered with audio), .fap, .fba (FBA bitstream) or .wav (stream + audio "
+                   "files are written).")
 @click.option("--voice", default="en", show_default=True,
               help="Phoneme-set language (en, es) or an espeak-ng voice name (en-gb, es-419...).")
 @_fps_option
@@ -93,24 +95,24 @@ def say(text, output, voice, fps, rate, model_path, size, as_json):
     """Text -> espeak-ng speech + phoneme events -> coarticulation -> FAP stream -> talking face.
 
     Emoticons :-) :-( ;-) :-D :-O become FAP 2 expression bookmarks at their word."""
-    from ..fap import write_fap
+    from ..fba.streams import write_stream
     from ..speech.espeak import write_wav
     from ..speech.say import say as run
 
     out = Path(output)
     ext = out.suffix.lower()
-    if ext not in (".mp4", ".fap", ".wav"):
-        raise click.BadParameter(f"output must end in .mp4, .fap or .wav, not {ext or 'nothing'!r}",
+    if ext not in (".mp4", ".fap", ".fba", ".wav"):
+        raise click.BadParameter(f"output must end in .mp4, .fap, .fba or .wav, not {ext or 'nothing'!r}",
                                  param_hint="-o/--output")
     model, cal = None, {}
     if ext == ".mp4" or model_path:
         model, cal = _calibrated(model_path)
     u = run(text, voice=voice, fps=fps, rate=rate, **cal)
     written = []
-    if ext in (".fap", ".wav"):
-        fap_p, wav_p = out.with_suffix(".fap"), out.with_suffix(".wav")
+    if ext in (".fap", ".fba", ".wav"):
+        fap_p, wav_p = out.with_suffix(".fba" if ext == ".fba" else ".fap"), out.with_suffix(".wav")
         write_wav(wav_p, u.speech.samples, u.speech.sample_rate)
-        write_fap(u.stream, fap_p)
+        write_stream(u.stream, fap_p)
         written = [str(fap_p), str(wav_p)]
     else:
         from ..animate import decode
@@ -157,10 +159,10 @@ def _fmt_share(d: dict) -> str:
 def quality(stream, timings_path, lang, fmt, alphabet, tier, closure_bound, mesh_model, strict, as_json):
     """Lip-sync measures of a FAP stream: bilabial closure, rounded-vowel protrusion, labiodental tuck,
     turning points and jerk of the mouth opening."""
-    from ..fap import read_fap
+    from ..fba.streams import read_stream
     from ..quality import lipsync_quality, mesh_quality
 
-    s = read_fap(stream)
+    s = read_stream(stream)
     t = _read(timings_path, fmt, alphabet, tier)
     q = lipsync_quality(s, t, lang=lang, closure_bound=closure_bound)
     if mesh_model is not None:

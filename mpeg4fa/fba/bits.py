@@ -1,10 +1,9 @@
 """Bit-level I/O for the FBA bitstream (MPEG4-FBA.md §7.1, DECISIONS.md D15.2, D15.9).
 
 - :class:`BitReader`: MSB-first bits of a byte source (bytes, or a binary file read in windows so that a
-  stream of any length is read in bounded memory).  Bits are held as a ``bytes`` object of 0/1 values
-  (one byte per bit) so the arithmetic decoder can index them directly; ``base`` is the absolute bit offset of
-  ``bits[0]``.
-- :class:`BitWriter`: collects bits (one byte per bit) and packs them at the end.
+  stream of any length is read in bounded memory).  ``data`` holds the window's bytes followed by 4 zero
+  bytes (so a 32-bit word can always be loaded), ``nbits`` the number of real bits in it, ``base`` the absolute
+  bit offset of ``data[0]`` (a multiple of 8) and ``pos`` the bit position within the window.
 - :class:`BitstreamError` / :class:`BitstreamUnsupported`: errors positioned at a byte offset, shown as
   ``file:@OFFSET`` (the bit within the byte goes into the message where it helps).
 """
@@ -13,12 +12,11 @@ from __future__ import annotations
 
 from typing import IO
 
-import numpy as np
-
 from ..errors import ParseError, UnsupportedError
 
-#: Bytes read from a file per refill (the window holds at most about twice this many bits).
+#: Bytes read from a file per refill.
 READ_BYTES = 1 << 16
+_PAD = bytes(8)
 
 
 class BitstreamError(ParseError):
@@ -50,110 +48,79 @@ def where(bit_offset: int) -> str:
     return f"bit {bit_offset % 8} of byte {bit_offset // 8}"
 
 
-def unpack(data: bytes) -> bytes:
-    """Bytes -> one byte (0/1) per bit, MSB first."""
-    return np.unpackbits(np.frombuffer(data, np.uint8)).tobytes()
-
-
 class BitReader:
-    """MSB-first reader of fixed-length fields over a window of unpacked bits.
+    """MSB-first reader of fixed-length fields over a window of the source.
 
-    ``pos`` indexes ``bits``; ``tell()`` is the absolute bit offset.  ``ensure(n)`` refills the window so
-    that at least ``n`` bits follow ``pos`` when the source has them (called at each plane start).
+    ``tell()`` is the absolute bit offset.  ``ensure(n)`` refills the window so that at least ``n`` bits
+    follow ``pos`` when the source has them (called at each plane start; a plane is far shorter).
     """
 
     def __init__(self, source: bytes | IO[bytes], name: str = "<bytes>") -> None:
         self.name = name
         self.file: IO[bytes] | None = None
         if isinstance(source, (bytes, bytearray, memoryview)):
-            self.bits = unpack(bytes(source))
+            raw = bytes(source)
             self.eof = True
-            self.total_bytes = len(source)
+            self.total_bytes = len(raw)
         else:
             self.file = source
-            self.bits = b""
+            raw = b""
             self.eof = False
             self.total_bytes = 0
+        self.data = raw + _PAD
+        self.nbits = 8 * len(raw)
         self.base = 0
         self.pos = 0
 
-    # ------------------------------------------------------------------ window
     def ensure(self, n: int) -> None:
         """Make at least ``n`` bits available after ``pos`` (fewer only at the end of the source)."""
-        while not self.eof and len(self.bits) - self.pos < n:
+        while not self.eof and self.nbits - self.pos < n:
             chunk = self.file.read(READ_BYTES)  # type: ignore[union-attr]
-            keep = max(0, self.pos - 64)          # a little history for rewinds
-            self.base += keep
-            self.pos -= keep
+            keep = max(0, (self.pos >> 3) - 8)         # whole bytes before pos that may go (a little history)
+            raw = self.data[keep:self.nbits >> 3]
+            self.base += 8 * keep
+            self.pos -= 8 * keep
             if not chunk:
                 self.eof = True
-                self.bits = self.bits[keep:]
-                break
-            self.total_bytes += len(chunk)
-            self.bits = self.bits[keep:] + unpack(chunk)
+            else:
+                self.total_bytes += len(chunk)
+                raw += chunk
+            self.data = raw + _PAD
+            self.nbits = 8 * len(raw)
 
     def tell(self) -> int:
         return self.base + self.pos
 
     def available(self) -> int:
-        return len(self.bits) - self.pos
-
-    def at_end(self) -> bool:
-        self.ensure(1)
-        return self.pos >= len(self.bits)
+        return self.nbits - self.pos
 
     def truncated(self, what: str) -> BitstreamError:
-        return BitstreamError(f"the stream ends inside {what} (truncated; D15.2)", self.name,
-                              self.base + len(self.bits))
+        return BitstreamError(f"the stream ends inside {what} (truncated; D15.2)", self.name, self.base + self.nbits)
 
-    # ------------------------------------------------------------------ fields
     def read(self, n: int, what: str = "a field") -> int:
-        """An n-bit unsigned field, MSB first (no stuffing: fixed-length fields)."""
+        """An n-bit unsigned field (n <= 32), MSB first (no stuffing: fixed-length fields)."""
         p = self.pos
-        if p + n > len(self.bits):
+        if p + n > self.nbits:
             self.ensure(n)
             p = self.pos
-            if p + n > len(self.bits):
+            if p + n > self.nbits:
                 raise self.truncated(what)
-        v = 0
-        for b in self.bits[p:p + n]:
-            v = (v << 1) | b
+        b = p >> 3
+        w = int.from_bytes(self.data[b:b + 5], "big")
         self.pos = p + n
-        return v
+        return (w >> (40 - (p & 7) - n)) & ((1 << n) - 1)
+
+    def bit(self, p: int) -> int:
+        """The bit at window position ``p`` (0 past the end)."""
+        return (self.data[p >> 3] >> (7 - (p & 7))) & 1 if p < self.nbits else 0
 
     def peek_aligned32(self) -> int | None:
         """The 32 bits at the next byte boundary (None when fewer remain), without consuming them."""
         self.ensure(64)
-        a = -(self.tell()) % 8
-        p = self.pos + a
-        if p + 32 > len(self.bits):
+        p = self.pos + (-self.tell() % 8)
+        if p + 32 > self.nbits:
             return None
-        v = 0
-        for b in self.bits[p:p + 32]:
-            v = (v << 1) | b
-        return v
+        return int.from_bytes(self.data[p >> 3:(p >> 3) + 4], "big")
 
     def align(self) -> None:
         self.pos += -(self.tell()) % 8
-
-
-class BitWriter:
-    """Collects bits (one byte per bit) for :meth:`getvalue` to pack (MSB first, last byte padded with 0)."""
-
-    def __init__(self) -> None:
-        self.buf = bytearray()
-
-    def write(self, value: int, n: int) -> None:
-        """The n low bits of ``value``, MSB first."""
-        for i in range(n - 1, -1, -1):
-            self.buf.append((value >> i) & 1)
-
-    def tell(self) -> int:
-        return len(self.buf)
-
-    def pad_ones(self) -> None:
-        """1-bits up to the next byte boundary (the encoder's padding before a start code, §7.1)."""
-        self.buf.extend(b"\x01" * (-len(self.buf) % 8))
-
-    def getvalue(self) -> bytes:
-        return np.packbits(np.frombuffer(bytes(self.buf), np.uint8)).tobytes()

@@ -142,7 +142,7 @@ class _Decoder:
         peek = rd.peek_aligned32()
         if peek is None:
             raise self.error("missing end code 0x000001B1: the stream ends without it (truncated?; D15.2)",
-                             rd.base + len(rd.bits))
+                             rd.base + rd.nbits)
         elif peek == END_CODE:
             rd.align()
             rd.read(32)
@@ -335,9 +335,9 @@ class _Decoder:
         if extra >= 8:
             at = rd.tell()
             while not rd.eof:
-                rd.pos = len(rd.bits)
+                rd.pos = rd.nbits
                 rd.ensure(PLANE_MARGIN)
-            self.warn(f"{(rd.base + len(rd.bits) - at) // 8} byte(s) after the end code ignored", at)
+            self.warn(f"{(rd.base + rd.nbits - at) // 8} byte(s) after the end code ignored", at)
 
 
 def _block(dec: _Decoder, rows: list, range_check: str) -> FapStream:

@@ -84,6 +84,7 @@ class _Encoder:
         self.fq = quant
         self.every = intra_every
         self.once = alphabet_defaults == "once"
+        self.fit = not self.once
         self.out = bytearray()
         self.warnings: list[Diagnostic] = []
         fps = float(s.fps)
@@ -281,20 +282,19 @@ class _Encoder:
         lev = quantise(self.vals[i, low - 1], steps)
         send_max = variant > 0 or bool((lev > imax[low]).any())
         send_min = variant > 0 or bool((lev < imin[low]).any())
+        fit = self._fit_inter(i, m, low, steps) if (self.fit and low.size) else None
         self.put(int(send_max), 1)
         self.put(int(send_min), 1)
-        self.put(0, 2)                               # no new inter bounds
+        self.put(int(fit is not None), 1)
+        self.put(int(fit is not None), 1)
         for table, sign, send in ((imax, 1, send_max), (imin, -1, send_min)):
             if not send:
                 continue
             need = {int(f): max(int(abs(table[f])), int(max(sign * lv, 0))) for f, lv in zip(low, lev)}
-            for k, f in enumerate(LOW_FAPS):
-                if MARKERS[k]:
-                    self.put(1, 1)
-                if m[f - 1]:
-                    mm = min(MAX_BOUND_M, _m_for(need[f], fq) + variant)
-                    self.put(mm, 5)
-                    table[f] = sign * bound_from_m(mm, fq)
+            self._table(m, table, sign, {f: min(MAX_BOUND_M, _m_for(need[f], fq) + variant) for f in need})
+        if fit is not None:
+            self._table(m, pmax, 1, fit[0])
+            self._table(m, pmin, -1, fit[1])
         lev = np.clip(lev, imin[low], imax[low])
         b = self.hb
         hq = self.hq
@@ -323,6 +323,43 @@ class _Encoder:
         self.vis_inter = [adaptive(29), adaptive(29), adaptive(2 * b + 1)]
         self.exp_inter = [adaptive(13), adaptive(2 * b + 1), adaptive(13), adaptive(2 * b + 1)]
         self._row(i)
+
+    def _table(self, m: np.ndarray, table: np.ndarray, sign: int, ms: dict[int, int]) -> None:
+        """One new min/max table (§7.6): markers, then m (5 bits) for each masked FAP; ``table`` updated."""
+        for k, f in enumerate(LOW_FAPS):
+            if MARKERS[k]:
+                self.put(1, 1)
+            if m[f - 1]:
+                self.put(ms[f], 5)
+                table[f] = sign * bound_from_m(ms[f], self.fq)
+
+    def _fit_inter(self, i: int, m: np.ndarray, low: np.ndarray, steps: np.ndarray):
+        """Inter bounds fitted to the differences of the planes this intra plane governs (until the next
+        forced intra plane), as (m_max, m_min) per FAP, or None when sending them would not pay (§7.6 lets
+        an intra plane send new inter bounds; the adaptive models then start from smaller alphabets)."""
+        T = self.mask.shape[0]
+        j = min(T, i + self.every)
+        same = np.flatnonzero((self.mask[i + 1:j] != m).any(axis=1))
+        if same.size:
+            j = i + 1 + int(same[0])
+        if j - i < 2:
+            return None
+        lv = quantise(self.vals[i:j, low - 1], steps)
+        d = np.diff(lv, axis=0)
+        hi = np.maximum(d.max(axis=0), 0)
+        lo = np.maximum(-d.min(axis=0), 0)
+        fq = self.fq
+        mh = [_m_for(int(x), fq) for x in hi]
+        ml = [_m_for(int(x), fq) for x in lo]
+        pmax, pmin = self.bounds[2], self.bounds[3]  # type: ignore[index]
+        n_old = (pmax[low] - pmin[low] + 1).astype(np.float64)
+        n_new = np.array([bound_from_m(a, fq) + bound_from_m(b, fq) + 1 for a, b in zip(mh, ml)], np.float64)
+        saved = 0.5 * (j - i - 1) * float(np.sum(np.log2(n_old) - np.log2(n_new)))
+        cost = 2 * (18 + 5 * low.size)
+        if saved <= cost:
+            return None
+        fs = [int(f) for f in low]
+        return dict(zip(fs, mh)), dict(zip(fs, ml))
 
     def _inter(self, i: int, lev: np.ndarray) -> None:
         b = self.hb
@@ -389,7 +426,7 @@ def encode_fba(stream: FapStream, *, quant: int = 1, intra_every: int | None = N
     between intra planes (default: one per second).  The stream is checked first (D10: values beyond the
     bitstream limit ±1860·QP are errors)."""
     every = _check_args(stream, quant, intra_every, alphabet_defaults)
-    warns = check_values(stream, "default")
+    check_values(stream, "default")     # D10: refuses what cannot be coded; the reader repeats the warnings
     enc = _Encoder(stream, int(quant), every, alphabet_defaults)
     enc.run()
     rows = enc.rows
@@ -400,7 +437,7 @@ def encode_fba(stream: FapStream, *, quant: int = 1, intra_every: int | None = N
         values=np.array([r[2] for r in rows], np.float32).reshape(T, 68),
         viseme=np.array([r[3] for r in rows], np.int16).reshape(T, 4),
         expression=np.array([r[4] for r in rows], np.int16).reshape(T, 6),
-        source=stream.source, record_lines=np.zeros(T, np.int32), warnings=warns + enc.warnings)
+        source=stream.source, record_lines=np.zeros(T, np.int32), warnings=list(enc.warnings))
     data = np.packbits(np.frombuffer(bytes(enc.out), np.uint8)).tobytes()
     return data, rec
 

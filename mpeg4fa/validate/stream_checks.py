@@ -13,11 +13,12 @@ from .findings import Collector
 
 
 def check_stream(model, stream, col: Collector) -> None:
-    from ..fap import FapStream, read_fap
+    from ..fap import FapStream
+    from ..fba.streams import read_stream
 
     if not isinstance(stream, FapStream):
         try:
-            stream = read_fap(Path(stream))
+            stream = read_stream(Path(stream))   # .fap or FBA bitstream (by its start code)
         except ParseError as exc:
             col.findings.append(_finding(exc, str(stream)))
             return
