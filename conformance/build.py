@@ -92,6 +92,8 @@ class Case:
     stream_edit: Any = None
     #: write the scene gzip-compressed as scene.wrl.gz (D9)
     gzip_scene: bool = False
+    #: the stream as FBA bitstream bytes (written as stream.fba; ``stream`` then holds the values it decodes to)
+    fba: Any = None
 
 
 @dataclass(eq=False)
@@ -115,3 +117,4 @@ class ErrCase:
     covers: list[str] = field(default_factory=list)
     contains: str = ""
     line_col: tuple[int, int] | None = None   # explicit position instead of ``at``
+    byte_offset: int | None = None            # binary inputs (FBA bitstreams): the byte of the error

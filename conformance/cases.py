@@ -7,6 +7,6 @@ from .build import Case, ErrCase
 
 def all_cases() -> list[Case | ErrCase]:
     """Every case; names are unique and become the folder names under ``conformance/cases``."""
-    from . import cases_core, cases_err, cases_fap, cases_more
+    from . import cases_core, cases_err, cases_fap, cases_fba, cases_more
 
-    return [*cases_core.CASES, *cases_more.CASES, *cases_fap.CASES, *cases_err.CASES]
+    return [*cases_core.CASES, *cases_more.CASES, *cases_fap.CASES, *cases_err.CASES, *cases_fba.CASES]

@@ -78,6 +78,10 @@ def case_files(c: Case | ErrCase) -> tuple[dict[str, bytes], str, str | None]:
         scene_name = "scene.wrl"
         files[scene_name] = c.scene.encode("utf-8") if isinstance(c.scene, str) else c.scene
     stream_name = None
+    if getattr(c, "fba", None) is not None:
+        return {**files, "stream.fba": c.fba}, scene_name, "stream.fba"
+    if isinstance(c.stream, bytes) and c.stream[:3] == b"\x00\x00\x01":     # a bitstream (start code prefix)
+        return {**files, "stream.fba": c.stream}, scene_name, "stream.fba"
     if c.stream is not None:
         stream_name = "stream.fap"
         files[stream_name] = fap_bytes(c.stream) if isinstance(c.stream, Stream) else c.stream
@@ -128,6 +132,8 @@ def write_case(root: Path, c: Case | ErrCase) -> dict:
             pos = locate(text, *c.at)
         if pos is not None:
             e += [f"line = {pos[0]}", f"column = {pos[1]}"]
+        if getattr(c, "byte_offset", None) is not None:
+            e.append(f"byte_offset = {c.byte_offset}")
         if c.contains:
             e.append(f"contains = {toml_value(c.contains)}")
         (d / "expected_error.toml").write_text("\n".join(e) + "\n", encoding="utf-8")
@@ -151,7 +157,6 @@ def coverage_table(rows: list[dict]) -> str:
     for t in sorted(tags, key=order):
         pos, neg = tags[t]
         out.append(f"| {t} | {', '.join(pos) or '–'} | {', '.join(neg) or '–'} |")
-    out.append("| D15 | – (no bitstream decoder yet: skipped) | – |")
     return "\n".join(out)
 
 

@@ -347,6 +347,8 @@ def _check_error(exc: BaseException, want: Mapping[str, Any]) -> str:
     line, col = getattr(exc, "lineno", None), getattr(exc, "colno", None)
     if "line" in want and (line, col) != (want["line"], want.get("column", col)):
         problems.append(f"at {line}:{col}, expected {want['line']}:{want.get('column')}")
+    if "byte_offset" in want and getattr(exc, "byte_offset", None) != want["byte_offset"]:
+        problems.append(f"at byte {getattr(exc, 'byte_offset', None)}, expected byte {want['byte_offset']}")
     text = str(exc)
     if want.get("contains") and str(want["contains"]).lower() not in text.lower():
         problems.append(f"message lacks {want['contains']!r}")
@@ -414,6 +416,14 @@ def _external_result(res: CaseResult, case: ConformanceCase, rc: int, text: str,
                 first = next((ln for ln in text.splitlines() if ln.strip()), "")
                 res.status, res.message = "fail", f"no '{want.get('file')}:{want['line']}:{want.get('column')}' " \
                                                   f"in the output: {first[:160]}"
+        elif "byte_offset" in want:      # binary inputs (FBA bitstreams): file:@OFFSET
+            pat = re.escape(str(want.get("file", ""))) + rf":@{want['byte_offset']}"
+            if re.search(pat + r"(\D|$)", text):
+                res.status = "pass"
+            else:
+                first = next((ln for ln in text.splitlines() if ln.strip()), "")
+                res.status, res.message = "fail", f"no '{want.get('file')}:@{want['byte_offset']}' in the " \
+                                                  f"output: {first[:160]}"
         else:
             res.status = "pass"
         return

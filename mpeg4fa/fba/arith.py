@@ -56,17 +56,24 @@ def _slow_bits(rd: BitReader, pos: int, zr: int, k: int) -> tuple[int, int, int]
     v = 0
     nbits = rd.nbits
     for _ in range(k):
-        if zr >= ZERO_RUN:
-            if pos >= nbits:
+        if pos >= nbits:                 # read-ahead past the end of the stream: 1-bits (checked after the rewind)
+            if not rd.eof:
                 raise rd.truncated("an arithmetic segment")
+            v = (v << 1) | 1
+            pos += 1
+            zr = 0
+            continue
+        if zr >= ZERO_RUN:
             if not rd.bit(pos):
                 at = rd.base + pos
                 raise BitstreamError(f"start-code emulation: a 0 at bit {at % 8} where the stuffed 1 must follow "
                                      f"{ZERO_RUN} zero bits in an arithmetic segment (D15.9)", rd.name, at)
             pos += 1
             zr = 0
-        if pos >= nbits:
-            raise rd.truncated("an arithmetic segment")
+            if pos >= nbits:
+                v = (v << 1) | 1
+                pos += 1
+                continue
         b = rd.bit(pos)
         pos += 1
         zr = 0 if b else zr + 1
@@ -141,6 +148,8 @@ def decode_segment(rd: BitReader, models: list, syms: list) -> None:
             low = (low & HALF) | ((low << k2) & _M15)
             high = (high & HALF) | ((high << k2) & _M15) | mk
             code = (code & HALF) | ((code << k2) & _M15) | (v & mk)
+    if pos - REWIND > nbits:
+        raise rd.truncated("an arithmetic segment")
     rd.pos = pos - REWIND
 
 

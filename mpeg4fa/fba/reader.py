@@ -63,8 +63,10 @@ class FbaInfo:
 
 
 def is_fba(data: bytes) -> bool:
-    """True when ``data`` begins with an FBA object start code (0x000001BA, or the legacy 0x00000101)."""
-    return len(data) >= 4 and int.from_bytes(data[:4], "big") in (OBJECT_START, LEGACY_OBJECT_START)
+    """True when ``data`` begins like an MPEG-4 bitstream: the start code prefix 0x000001 (an FBA object start
+    code 0x000001BA, the legacy 0x00000101, or another start code, which :func:`read_fba` then refuses by
+    name).  ASCII .fap text never begins with these bytes."""
+    return len(data) >= 3 and data[:3] == b"\x00\x00\x01"
 
 
 def _check_options(alphabet_defaults: str, legacy_start_codes: str, range_check: str) -> None:
