@@ -3,7 +3,8 @@
 The top-level ``models/`` and ``facedefs/`` folders ship inside the wheel as ``mpeg4fa._models`` and
 ``mpeg4fa._facedefs``.  ``mpeg4fa/animate/_fill.c`` (the batch-decode kernel, loaded with ctypes: no Python
 API) is compiled when a C compiler is present; without one the install still succeeds and the decoder uses its
-numpy GEMM path (``mpeg4fa.animate.kernel.unavailable_reason()`` says why).
+numpy GEMM path (``mpeg4fa.animate.kernel.unavailable_reason()`` says why).  ``mpeg4fa/fba/_arith.c`` (the FBA
+bitstream's inter-plane kernel, also ctypes) is optional in the same way.
 """
 from pathlib import Path
 
@@ -13,6 +14,13 @@ fill = Extension(
     "mpeg4fa.animate._fill",
     sources=["mpeg4fa/animate/_fill.c"],
     extra_compile_args=["-O3", "-fno-math-errno", "-fno-trapping-math"],
+    optional=True,
+)
+
+fba = Extension(
+    "mpeg4fa.fba._arith",
+    sources=["mpeg4fa/fba/_arith.c"],
+    extra_compile_args=["-O3"],
     optional=True,
 )
 
@@ -29,5 +37,5 @@ setup(
     package_dir={"mpeg4fa._models": "models", "mpeg4fa._facedefs": "facedefs",
                  "mpeg4fa._conformance": "conformance"},
     package_data={pkg: ["*"] for pkg in _case_packages[1:]},
-    ext_modules=[fill],
+    ext_modules=[fill, fba],
 )

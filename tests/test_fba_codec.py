@@ -329,3 +329,44 @@ def test_round_trip_property(s, quant, every, mode):
     assert np.array_equal(rec.mask, s.mask)
     if quant == 0:
         assert np.array_equal(rec.viseme[s.mask[:, 0]], s.viseme[s.mask[:, 0]])
+
+
+# ------------------------------------------------------------------------------------- compiled kernel
+
+def test_kernel_and_python_paths_agree(tmp_path):
+    """The compiled inter-plane kernel (when built) gives exactly the pure-Python result, through model
+    halving, intra planes, skips, FAP 1 planes (Python only) and a windowed file read."""
+    from _support import optional
+    from mpeg4fa.fba import _kernel
+
+    if _kernel.load() is None:
+        optional("kernel", _kernel.unavailable_reason() or "FBA kernel not built")
+    s = _stream(1200, 9, fap_ids=(3, 4, 19, 48))
+    s.frame_numbers = np.cumsum(np.where(np.arange(1200) % 50 == 7, 20, 1)) - 1
+    s.mask[600:650, 0] = True
+    s.viseme[600:650] = [2, 5, 30, 0]
+    data, rec = encode_fba(s, quant=1, intra_every=1000)      # long inter runs: totals reach 16383
+    fast = read_fba(data)
+    slow = read_fba(data, kernel=False)
+    assert fast == slow == rec
+    p = tmp_path / "k.fba"
+    p.write_bytes(data)
+    assert FapStream.concatenate(list(iter_fba(p, chunk=100))) == rec
+
+
+def test_kernel_stops_at_errors_like_python():
+    from mpeg4fa.fba import _kernel
+
+    if _kernel.load() is None:
+        pytest.skip("FBA kernel not built")
+    s = _stream(40, 10, fap_ids=(3, 4))
+    data, _ = encode_fba(s, quant=1, intra_every=100)
+    for cut in range(len(data) - 10, len(data)):
+        errs = []
+        for k in (True, False):
+            try:
+                read_fba(data[:cut], kernel=k)
+                errs.append(None)
+            except BitstreamError as e:
+                errs.append((str(e), e.byte_offset))
+        assert errs[0] == errs[1]

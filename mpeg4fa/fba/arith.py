@@ -42,11 +42,11 @@ def adaptive(n: int) -> np.ndarray:
 
 def adapt(r: np.ndarray, s: int) -> np.ndarray:
     """The model after symbol ``s`` (§7.7): halve all frequencies when the total is MAX_FREQUENCY, then add 1
-    to f[s] (c[0..s] += 1).  Returns the array (a new one after halving)."""
+    to f[s] (c[0..s] += 1).  Changes ``r`` in place and returns it."""
     n = r.shape[0] - 1
     if r[n] == MAX_FREQUENCY:
         f = (np.diff(r) + 1) // 2
-        r = np.concatenate((np.zeros(1, np.int64), np.cumsum(f)))
+        r[1:] = np.cumsum(f)              # in place: the model may be a row of the kernel's table
     r[n - s:] += 1
     return r
 

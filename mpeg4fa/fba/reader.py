@@ -10,6 +10,7 @@ round(t·fps).  The stream has no name field: the FapStream is named ``mpeg4fa``
 
 from __future__ import annotations
 
+import ctypes
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -20,6 +21,7 @@ import numpy as np
 from ..errors import Diagnostic, ValidationError
 from ..fap import FapStream
 from ..fap import checks as C
+from . import _kernel
 from .arith import adaptive, decode_segment
 from .bits import BitReader, BitstreamError, BitstreamUnsupported, where
 from .tables import (
@@ -82,7 +84,8 @@ def _check_options(alphabet_defaults: str, legacy_start_codes: str, range_check:
 class _Decoder:
     """Plane-by-plane decoding state (§7.2–§7.7)."""
 
-    def __init__(self, rd: BitReader, alphabet_defaults: str, legacy_start_codes: str) -> None:
+    def __init__(self, rd: BitReader, alphabet_defaults: str, legacy_start_codes: str,
+                 use_kernel: bool = True) -> None:
         self.rd = rd
         self.src = rd.name
         self.once = alphabet_defaults == "once"
@@ -106,6 +109,7 @@ class _Decoder:
         self.vflag = 0
         self.eflags = (0, 0)
         self.done = False
+        self.kernel = _kernel.load() if use_kernel else None
         self._start()
 
     def warn(self, msg: str, bit: int) -> None:
@@ -240,8 +244,10 @@ class _Decoder:
             if mt == 3:
                 mask[first:last + 1] = True
             elif mt in (1, 2):          # D15.5: types 1 and 2 alike
-                for f in range(first, last + 1):
-                    mask[f] = bool(rd.read(1, "a mask"))
+                n = last - first + 1
+                bits = rd.read(n, "a mask")
+                for k in range(n):
+                    mask[first + k] = (bits >> (n - 1 - k)) & 1
         self.info.suggested_gender = rd.read(1, "suggested_gender")
         cat = rd.tell()
         if rd.read(1, "coding_type"):
@@ -268,7 +274,14 @@ class _Decoder:
         self.info.intra_planes += 1
         self.mask = mask
         self.low = [f for f in LOW_FAPS if mask[f]]
-        self.inter = {f: adaptive(int(pmax[f] - pmin[f] + 1)) for f in self.low}
+        # inter models: rows of one table (shared with the compiled kernel), views per FAP
+        ns = [int(pmax[f] - pmin[f] + 1) for f in self.low]
+        width = max(ns) + 1 if ns else 1
+        self.R = np.tile(np.arange(width, dtype=np.int64), (len(ns), 1))
+        self.kn = np.array(ns, np.int64)
+        self.kpmin = np.array([int(pmin[f]) for f in self.low], np.int64)
+        self.kstep = np.array([int(QP[f]) * fq if fq else 1 for f in self.low], np.int64)
+        self.inter = {f: self.R[j, :n + 1] for j, (f, n) in enumerate(zip(self.low, ns))}
         b = high_bound(fq)
         self.vis_inter = [adaptive(29), adaptive(29), adaptive(2 * b + 1)]
         self.exp_inter = [adaptive(13), adaptive(2 * b + 1), adaptive(13), adaptive(2 * b + 1)]
@@ -327,8 +340,44 @@ class _Decoder:
             models = [inter[f] for f in low]
             decode_segment(rd, models, syms)
             for f, s, m in zip(low, syms, models):
-                inter[f] = m                        # (a halved model is a new array)
+                inter[f] = m
                 prev[f] += (s + int(pmin[f])) * (int(QP[f]) * fq if fq else 1)
+
+    def fast(self, max_planes: int) -> list:
+        """Inter planes decoded by the compiled kernel (low-level FAPs only), as plane rows; [] when the
+        kernel is not built or does not apply here.  Stops before anything it does not handle."""
+        if (self.kernel is None or self.bounds is None or self.mask[1] or self.mask[2] or not self.low
+                or max_planes < 1):
+            return []
+        rd = self.rd
+        rd.ensure(PLANE_MARGIN)
+        max_planes = min(max_planes, 4096)
+        nl = len(self.low)
+        prev = np.array([self.prev[f] for f in self.low], np.int64)
+        state = np.array([rd.pos], np.int64)
+        vals = np.empty((max_planes, nl), np.int64)
+        skip = np.empty(max_planes, np.int64)
+        at = np.empty(max_planes, np.int64)
+        p = ctypes.c_void_p
+        k = int(self.kernel.mpeg4fa_fba_inter(
+            rd.data, rd.nbits, p(state.ctypes.data), int(rd.eof), PLANE_MARGIN // 2, nl, p(self.R.ctypes.data),
+            self.R.shape[1], p(self.kn.ctypes.data), p(self.kpmin.ctypes.data), p(self.kstep.ctypes.data),
+            p(prev.ctypes.data), max_planes, p(vals.ctypes.data), p(skip.ctypes.data), p(at.ctypes.data)))
+        if not k:
+            return []
+        rd.pos = int(state[0])
+        for f, v in zip(self.low, prev.tolist()):
+            self.prev[f] = v
+        steps = 1 + skip[:k]
+        frames = self.frame + np.cumsum(steps)
+        self.frame = int(frames[-1])
+        self.time += float(steps.sum()) / self.rate
+        self.info.planes += k
+        out = np.zeros((k, 68), np.float32)
+        out[:, np.array(self.low) - 1] = vals[:k]
+        m = self.mask[1:]
+        z4, z6 = (0, 0, 0, 0), (0,) * 6
+        return [(fr, m, row, z4, z6, a) for fr, row, a in zip(frames.tolist(), out, (at[:k] + rd.base).tolist())]
 
     def _trailing(self) -> None:
         rd = self.rd
@@ -391,29 +440,33 @@ def _open(src: str | os.PathLike | bytes | IO[bytes]):
 
 def iter_fba(src: str | os.PathLike | bytes | IO[bytes], chunk: int = 4096, *,
              alphabet_defaults: str = "per_intra", legacy_start_codes: str = "accept",
-             range_check: str = "default", info: FbaInfo | None = None) -> Iterator[FapStream]:
+             range_check: str = "default", info: FbaInfo | None = None,
+             kernel: bool = True) -> Iterator[FapStream]:
     """Decode an FBA bitstream as FapStream chunks of at most ``chunk`` planes, in bounded memory (the file
     is read in windows).  Options: ``alphabet_defaults`` (D15.6: ``"per_intra"`` | ``"once"``),
     ``legacy_start_codes`` (D15.2: ``"accept"`` with a warning | ``"refuse"``), ``range_check`` (D10).
     Errors: :class:`~mpeg4fa.fba.bits.BitstreamError` (a ParseError, ``file:@OFFSET``) and
     :class:`~mpeg4fa.fba.bits.BitstreamUnsupported` (DCT, BAP planes).  ``info``, when given, is filled in
-    as the stream is read.  A stream without planes yields one empty chunk."""
+    as the stream is read.  ``kernel``: use the compiled inter-plane kernel when it is built (same results).
+    A stream without planes yields one empty chunk."""
     _check_options(alphabet_defaults, legacy_start_codes, range_check)
     if not isinstance(chunk, int) or chunk < 1:
         raise ValidationError(f"chunk must be an integer >= 1, not {chunk!r}")
     rd, own = _open(src)
     try:
-        dec = _Decoder(rd, alphabet_defaults, legacy_start_codes)
+        dec = _Decoder(rd, alphabet_defaults, legacy_start_codes, kernel)
         if info is not None:
             dec.info = info
         rows: list = []
-        emitted = False
         pending: FapStream | None = None
         while True:
-            r = dec.plane()
-            if r is None:
+            if dec.kernel is not None:
+                rows.extend(dec.fast(chunk - len(rows)))
+            r = None if len(rows) >= chunk else dec.plane()
+            if r is None and len(rows) < chunk:
                 break
-            rows.append(r)
+            if r is not None:
+                rows.append(r)
             if len(rows) >= chunk:
                 blk = _block(dec, rows, range_check)
                 blk.warnings[:0] = dec.warnings
@@ -421,14 +474,12 @@ def iter_fba(src: str | os.PathLike | bytes | IO[bytes], chunk: int = 4096, *,
                 rows = []
                 if pending is not None:
                     yield pending
-                    emitted = True
                 pending = blk
         dec.info.bytes = rd.total_bytes
         if rows or pending is None:
             blk = _block(dec, rows, range_check)
             if pending is not None:
                 yield pending
-                emitted = True
             pending = blk
         pending.warnings = dec.warnings + pending.warnings
         if dec.info.planes:
@@ -441,9 +492,10 @@ def iter_fba(src: str | os.PathLike | bytes | IO[bytes], chunk: int = 4096, *,
 
 def read_fba(src: str | os.PathLike | bytes | IO[bytes], *, alphabet_defaults: str = "per_intra",
              legacy_start_codes: str = "accept", range_check: str = "default",
-             info: FbaInfo | None = None) -> FapStream:
+             info: FbaInfo | None = None, kernel: bool = True) -> FapStream:
     """Decode a whole FBA bitstream (a path, bytes or a binary file) into one FapStream; see
     :func:`iter_fba` for the options and errors.  ``stream.warnings`` holds the Diagnostics."""
     parts = list(iter_fba(src, 1 << 30, alphabet_defaults=alphabet_defaults,
-                          legacy_start_codes=legacy_start_codes, range_check=range_check, info=info))
+                          legacy_start_codes=legacy_start_codes, range_check=range_check, info=info,
+                          kernel=kernel))
     return parts[0] if len(parts) == 1 else FapStream.concatenate(parts)

@@ -7,6 +7,8 @@ tables), read from ``mpeg4fa/spec/data/faps.csv`` (columns ``quant_step``, ``min
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from .. import spec
@@ -73,14 +75,16 @@ def divide(value: int, fap_quant: int) -> int:
     return value // fap_quant if fap_quant else value
 
 
+@lru_cache(maxsize=64)
 def default_bounds(fap_quant: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(intra_max, intra_min, inter_max, inter_min), each (69,) int64 in symbols (min <= 0 <= max), the
     default alphabets of every FAP for ``fap_quant`` (§7.6, D15.6).  D15 example: FAP 3, fap_quant 4 ->
-    ±270; FAP 63 -> +180."""
+    ±270; FAP 63 -> +180.  The arrays are shared (read-only): copy them to change them."""
     out = []
     for table, sign in ((DEFAULT_INTRA_MAX, 1), (DEFAULT_INTRA_MIN, -1), (DEFAULT_INTER_MAX, 1),
                         (DEFAULT_INTER_MIN, -1)):
         a = np.array([sign * divide(rounded(int(v)), fap_quant) for v in table], np.int64)
+        a.setflags(write=False)
         out.append(a)
     return out[0], out[1], out[2], out[3]
 
