@@ -370,3 +370,12 @@ def test_kernel_stops_at_errors_like_python():
             except BitstreamError as e:
                 errs.append((str(e), e.byte_offset))
         assert errs[0] == errs[1]
+
+
+def test_model_halving_python_and_kernel():
+    """16400 inter planes through one model: its total reaches MAX_FREQUENCY 16383 and is halved (§7.7)."""
+    s = FapStream.empty(16400, fps=25)
+    s.set_fap(3, np.where(np.arange(16400) % 3 == 0, 400.0, 404.0))
+    data, rec = encode_fba(s, quant=1, intra_every=20000)
+    assert read_fba(data, kernel=False) == rec
+    assert read_fba(data) == rec
