@@ -15,7 +15,7 @@ def seeds() -> list[bytes]:
     """A few valid streams: low-level FAPs, FAP 1/2, gaps, several quantisers."""
     out = []
     rng = np.random.default_rng(1)
-    for q, T in ((1, 30), (0, 8), (4, 20), (31, 12)):
+    for q, T in ((1, 12), (0, 4), (4, 8), (31, 6)):
         s = FapStream.empty(T, fps=25.0)
         s.frame_numbers = np.cumsum(rng.integers(1, 4, T)) - 1
         for f in (3, 4, 19, 31, 48, 52, 63):
@@ -24,7 +24,7 @@ def seeds() -> list[bytes]:
         s.viseme[T // 2:] = [3, 8, 40, 1]
         s.mask[T // 3:, 1] = True
         s.expression[T // 3:] = [1, 50, 6, 10, 0, 1]
-        out.append(encode_fba(s, quant=q, intra_every=5)[0])
+        out.append(encode_fba(s, quant=q, intra_every=4)[0])
     return out
 
 

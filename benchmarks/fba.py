@@ -1,0 +1,183 @@
+"""Benchmark of the FBA bitstream codec (mpeg4fa.fba, issue 21).
+
+1. Speed on a 68-FAP, 25 fps stream (``--seconds`` of animation, default 120): encode, decode with the
+   pure-Python path, decode with the compiled kernel; ratios to real time against the goals (decode >= 100x
+   pure Python, >= 1000x with the kernel; encode >= half the decode speed).  CPU seconds of this process are
+   used for the ratios (the machine is shared; wall-clock figures and the load average are printed too).
+2. Bit rate at the default quantisation (quant 1, one intra plane per second) for the real .fap files in
+   ../shared/realdata and the lipsync streams of its speech timings (goal: ~26 lip/jaw FAPs at 25 fps
+   <= 2 kbit/s), with the reconstruction error in FAP units; the lipsync streams also at coarser quant.
+3. Bounded memory: ``iter_fba`` over a large bitstream (``--big-mb``, default 16; 1024 for the issue's claim)
+   in a child process, reporting its peak RSS (goal: < 200 MB for 1 GB).
+
+Run: ``python benchmarks/fba.py [--seconds S] [--big-mb MB]`` (``--big-mb 0`` skips part 3).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mpeg4fa import spec  # noqa: E402
+from mpeg4fa.fap import FapStream, read_fap  # noqa: E402
+from mpeg4fa.fba import _kernel, encode_fba, iter_fba, read_fba  # noqa: E402
+
+REALDATA = ROOT.parent / "shared" / "realdata"
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def timed(fn):
+    w0, c0 = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - w0, time.process_time() - c0
+
+
+def speech_stream(seconds: float, fps: float = 25.0, seed: int = 0) -> FapStream:
+    """68 FAPs moving every frame (sums of sinusoids at 30 % of each FAP's documented range)."""
+    T = int(round(seconds * fps))
+    rng = np.random.default_rng(seed)
+    s = FapStream.empty(T, fps=fps, name="bench")
+    t = np.arange(T) / fps
+    for f in range(3, 69):
+        amp = 0.3 * spec.fap(f).max_intra * spec.fap(f).quant_step
+        s.set_fap(f, amp * np.sin(2 * np.pi * (0.3 + rng.random()) * t + rng.random()))
+    return s
+
+
+def part_speed(seconds: float) -> None:
+    s = speech_stream(seconds)
+    (data, rec), we, ce = timed(lambda: encode_fba(s))
+    _, wp, cp = timed(lambda: read_fba(data, kernel=False))
+    have_k = _kernel.load() is not None
+    if have_k:
+        r, wk, ck = timed(lambda: read_fba(data))
+        assert r == rec
+    print(f"1. speed: 68 FAPs, 25 fps, {seconds:g} s of animation, quant 1 ({len(data)} bytes, "
+          f"{8 * len(data) / seconds:.0f} bit/s); load average {os.getloadavg()[0]:.1f}")
+    print(f"   {'':<22}{'CPU s':>8}{'wall s':>8}{'x real time':>13}   goal")
+    print(f"   {'encode':<22}{ce:8.2f}{we:8.2f}{seconds / ce:13.0f}   >= half the decode speed")
+    print(f"   {'decode, pure Python':<22}{cp:8.2f}{wp:8.2f}{seconds / cp:13.0f}   >= 100x")
+    if have_k:
+        print(f"   {'decode, C kernel':<22}{ck:8.2f}{wk:8.2f}{seconds / ck:13.0f}   >= 1000x  "
+              f"(one hour in {3600 * ck / seconds:.2f} s; goal <= 3.6 s)")
+        print(f"   encode / decode: {cp / ce:.2f} of the pure-Python decode speed, {ck / ce:.2f} of the kernel's")
+    else:
+        print(f"   C kernel not available: {_kernel.unavailable_reason()}")
+        print(f"   encode / decode (pure Python): {cp / ce:.2f}")
+
+
+def error_fapu(s: FapStream, rec: FapStream) -> tuple[float, float]:
+    m = s.mask.copy()
+    m[:, :2] = False
+    d = np.abs(rec.values.astype(np.float64) - s.values.astype(np.float64))[m]
+    return (float(d.max()), float(np.sqrt(np.mean(d ** 2)))) if d.size else (0.0, 0.0)
+
+
+def rate_row(label: str, s: FapStream, quant: int) -> None:
+    data, rec = encode_fba(s, quant=quant)
+    assert read_fba(data) == rec
+    mx, rms = error_fapu(s, rec)
+    n = int(s.mask[:, 2:].any(axis=0).sum())
+    print(f"   {label:<28}{n:5d}{s.fps:6g}{s.duration:8.2f}{quant:6d}{len(data):8d}{8 * len(data) / s.duration:9.0f}"
+          f"{mx:9.1f}{rms:8.2f}")
+
+
+def part_rate() -> None:
+    print("2. bit rate (one intra plane per second; error = |reconstructed - input| in FAP units)")
+    print(f"   {'stream':<28}{'FAPs':>5}{'fps':>6}{'s':>8}{'quant':>6}{'bytes':>8}{'bit/s':>9}{'max err':>9}"
+          f"{'rms':>8}")
+    if not REALDATA.is_dir():
+        print(f"   {REALDATA} not found: skipped")
+        return
+    for p in sorted(REALDATA.glob("*/*.fap")):
+        s = read_fap(p)
+        rate_row(f"{p.parent.name}/{p.name}", s, 1)
+    from mpeg4fa.speech import lipsync, read_timings
+
+    goal = []
+    for p in sorted((REALDATA / "speech").glob("*.json")):
+        s = lipsync(read_timings(p), fps=25.0)
+        for q in (1, 4, 8, 16, 31):
+            rate_row(f"lipsync {p.stem}", s, q)
+            data, _ = encode_fba(s, quant=q)
+            goal.append((q, 8 * len(data) / s.duration))
+    for q in (1, 4, 8, 16, 31):
+        worst = max(r for qq, r in goal if qq == q)
+        print(f"   lipsync at quant {q:2d}: highest {worst:.0f} bit/s "
+              f"({'meets' if worst <= 2000 else 'misses'} the 2 kbit/s goal)")
+
+
+def make_big(path: Path, megabytes: float) -> int:
+    """A large valid bitstream: one encoded block of 10 s (an intra plane each second) after a plane start
+    code, repeated; returns the number of planes."""
+    s = speech_stream(10.0, seed=3)
+    data, _ = encode_fba(s)
+    block = (0x000001BB).to_bytes(4, "big") + data[4:-4]
+    reps = max(1, int(megabytes * 1e6 // len(block)))
+    with open(path, "wb") as f:
+        f.write(data[:4])
+        for _ in range(reps):
+            f.write(block)
+        f.write(data[-4:])
+    return reps * s.n_frames
+
+
+CHILD = """
+import sys, time, resource
+sys.path.insert(0, {root!r})
+from mpeg4fa.fba import iter_fba
+t0 = time.perf_counter(); c0 = time.process_time(); n = 0
+for part in iter_fba({path!r}, chunk=2048):
+    n += part.n_frames
+print(n, time.perf_counter() - t0, time.process_time() - c0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+"""
+
+
+def part_memory(megabytes: float) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "big.fba"
+        planes = make_big(path, megabytes)
+        size = path.stat().st_size
+        out = subprocess.run([sys.executable, "-c", CHILD.format(root=str(ROOT), path=str(path))],
+                             capture_output=True, text=True, check=True).stdout.split()
+        n, wall, cpu, rss_kb = int(out[0]), float(out[1]), float(out[2]), int(out[3])
+        assert n == planes, (n, planes)
+        print(f"3. iter_fba over {size / 1e6:.1f} MB ({n} planes, {n / 25 / 3600:.2f} h at 25 fps): {wall:.1f} s wall, "
+              f"{cpu:.1f} s CPU, peak RSS {rss_kb / 1024:.0f} MB (goal: < 200 MB for 1 GB)")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=120.0, help="animation length for part 1")
+    ap.add_argument("--big-mb", type=float, default=16.0, help="size of the part-3 stream (0: skip)")
+    args = ap.parse_args()
+    print(f"CPU: {cpu_model()} ({os.cpu_count()} logical cores); Python {platform.python_version()}")
+    part_speed(args.seconds)
+    part_rate()
+    if args.big_mb > 0:
+        part_memory(args.big_mb)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
