@@ -31,6 +31,8 @@ def seeds() -> list[bytes]:
 def mutate(data: bytes, rng: np.random.Generator) -> bytes:
     """One random mutation: bit flips, byte changes, cuts, splices, inserted/deleted runs."""
     b = bytearray(data)
+    if len(b) < 2:
+        return bytes(b) + bytes(rng.integers(0, 256, 4).astype(np.uint8))
     kind = int(rng.integers(6))
     if kind == 0:
         for _ in range(int(rng.integers(1, 4))):
