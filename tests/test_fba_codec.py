@@ -379,3 +379,17 @@ def test_model_halving_python_and_kernel():
     data, rec = encode_fba(s, quant=1, intra_every=20000)
     assert read_fba(data, kernel=False) == rec
     assert read_fba(data) == rec
+
+
+def test_d15_8_time_code_sets_the_frame_number():
+    """A time code 0:00:02 on the third plane at 25 fps: frame 50; the next plane counts on (51)."""
+    hdr = "1" + "01" + "1" + "00011001" + "0000" + "0"                 # intra, FAPs, 25 fps
+    fields = "00100" + groups(g2="1" + "0" * 15) + "000000" + SEG_300_OF_541
+    p0 = hdr + "0" + "0" + fields
+    p1 = hdr + "0" + "0" + fields
+    p2 = hdr + "1" + "00000" + "000000" + "1" + "000010" + "0" + fields   # time code h 0, m 0, marker, s 2
+    p3 = "0" + "01" + "0" + SEG_91_OF_181
+    bits = START + p0 + p1 + p2 + p3
+    s = read_fba(to_bytes(bits + "1" * (-len(bits) % 8) + END))
+    assert s.fps == 25.0 and s.frame_numbers.tolist() == [0, 1, 50, 51]
+    assert s.values[:, 2].tolist() == [480.0, 480.0, 480.0, 496.0]
