@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 from mpeg4fa import spec  # noqa: E402
 from mpeg4fa.fap import FapStream, read_fap  # noqa: E402
-from mpeg4fa.fba import _kernel, encode_fba, iter_fba, read_fba  # noqa: E402
+from mpeg4fa.fba import _kernel, encode_fba, read_fba  # noqa: E402
 
 REALDATA = ROOT.parent / "shared" / "realdata"
 

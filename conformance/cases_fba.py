@@ -7,7 +7,7 @@ from __future__ import annotations
 from .build import MNS, Case, ErrCase, one_face, shapes, stream
 from .cases_core import line_table
 from .reference import UNITS
-from .fba_bits import END, PLANE, Writer, default_bound, qp
+from .fba_bits import Writer, qp
 from .model import Mesh, MeshEntry, Record, Table
 
 CASES: list[Case | ErrCase] = []

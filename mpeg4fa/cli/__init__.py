@@ -17,7 +17,7 @@ from .. import __version__
 #: command name -> ("module", "attribute", one-line help).  The one table of commands.
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "spec": ("mpeg4fa.cli.spec_cmd", "spec", "Look up the standard's tables (FAPs, feature points, ...)."),
-    "info": ("mpeg4fa.cli.info_cmd", "info", "Summarise a scene (.wrl/.bt) or a FAP stream (.fap)."),
+    "info": ("mpeg4fa.cli.info_cmd", "info", "Summarise a scene (.wrl/.bt) or a FAP stream (.fap, .fba)."),
     "fap": ("mpeg4fa.cli.fap_cmd", "fap", "FAP stream tools (convert)."),
     "decode": ("mpeg4fa.cli.decode_cmd", "decode", "Decode a FAP stream on a face model to meshes."),
     "formats": ("mpeg4fa.cli.export_cmd", "formats", "List the export formats."),

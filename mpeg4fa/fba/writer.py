@@ -37,7 +37,7 @@ from ..fap.checks import check_values
 from .arith import adaptive, encode_segment
 from .reader import ALPHABET_DEFAULTS
 from .tables import (
-    END_CODE, GROUPS, LOW_FAPS, MARKERS, MAX_BOUND_M, OBJECT_START, QP, RANGE_DELTA, REWIND, ZERO_RUN,
+    END_CODE, GROUPS, LOW_FAPS, MARKERS, MAX_BOUND_M, OBJECT_START, QP, REWIND, ZERO_RUN,
     bound_from_m, decoded_fps, default_bounds, frame_rate_fields, high_bound, nearest_frame_rate_fields,
 )
 
@@ -455,4 +455,4 @@ def write_fba(stream: FapStream, path: str | os.PathLike, *, quant: int = 1, int
     return rec
 
 
-__all__ = ["encode_fba", "write_fba", "quantise", "RANGE_DELTA"]
+__all__ = ["encode_fba", "write_fba", "quantise"]
