@@ -393,3 +393,17 @@ def test_d15_8_time_code_sets_the_frame_number():
     s = read_fba(to_bytes(bits + "1" * (-len(bits) % 8) + END))
     assert s.fps == 25.0 and s.frame_numbers.tolist() == [0, 1, 50, 51]
     assert s.values[:, 2].tolist() == [480.0, 480.0, 480.0, 496.0]
+
+
+def test_encoder_kernel_gives_the_same_bytes():
+    from mpeg4fa.fba import _kernel
+
+    if _kernel.load() is None:
+        pytest.skip("FBA kernel not built")
+    for seed, q in ((11, 1), (12, 0), (13, 7)):
+        s = _stream(400, seed, fap_ids=(3, 4, 19, 23, 48, 52, 63))
+        s.mask[100:150, 1] = True
+        s.expression[100:150] = [1, 40, 2, 20, 0, 0]
+        a = encode_fba(s, quant=q, intra_every=200)
+        b = encode_fba(s, quant=q, intra_every=200, kernel=False)
+        assert a[0] == b[0] and a[1] == b[1]

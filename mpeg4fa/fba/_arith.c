@@ -21,7 +21,7 @@
 #define REWIND 14
 #define MAXLOW 68
 
-int64_t mpeg4fa_fba_version(void) { return 1; }
+int64_t mpeg4fa_fba_version(void) { return 2; }
 
 static inline int bit_at(const uint8_t *d, int64_t p) { return (d[p >> 3] >> (7 - (p & 7))) & 1; }
 
@@ -129,4 +129,61 @@ int64_t mpeg4fa_fba_inter(const uint8_t *data, int64_t nbits, int64_t *state, in
     }
     state[0] = pos;
     return k;
+}
+
+/* ---------------------------------------------------------------------------------------------- encoder
+ * mpeg4fa_fba_encode codes one segment of adaptive models (rows of R, as above) for the symbols syms[j]
+ * (symbol order, 0 = the alphabet's minimum): the bits go to out[0..] as bytes 0/1 with the eager stuffing
+ * of D15.9 (a 1 after every 22nd zero), then the flush.  The models adapt as the decoder's do.  Returns the
+ * number of bytes written, or -1 when `cap` would be exceeded; zr_out[0] = the trailing zero run.
+ */
+typedef struct { uint8_t *out; int64_t n, cap; int zr; } wr_t;
+
+static inline int put(wr_t *w, int b) {
+    if (w->n + 2 > w->cap) return -1;
+    w->out[w->n++] = (uint8_t)b;
+    if (b) w->zr = 0;
+    else if (++w->zr == ZRUN) { w->out[w->n++] = 1; w->zr = 0; }
+    return 0;
+}
+
+static inline int follow(wr_t *w, int b, int64_t *opp) {
+    if (put(w, b)) return -1;
+    for (; *opp > 0; (*opp)--) if (put(w, 1 - b)) return -1;
+    return 0;
+}
+
+int64_t mpeg4fa_fba_encode(int64_t nlow, int64_t *R, int64_t W, const int64_t *n, const int64_t *syms,
+                           uint8_t *out, int64_t cap, int64_t *zr_out) {
+    wr_t w = {out, 0, cap, 0};
+    int64_t low = 0, high = TOP, opp = 0;
+    for (int64_t j = 0; j < nlow; j++) {
+        int64_t *r = R + j * W;
+        int64_t nn = n[j], s = syms[j], kk = nn - s;
+        if (s < 0 || s >= nn) return -1;
+        int64_t total = r[nn], rng = high - low + 1, hc = r[kk], lc = r[kk - 1];
+        high = low + rng * hc / total - 1;
+        low = low + rng * lc / total;
+        if (total == MAXF) {
+            int64_t acc = 0, last = 0;
+            for (int64_t i = 1; i <= nn; i++) { int64_t f = (r[i] - last + 1) / 2; last = r[i]; acc += f; r[i] = acc; }
+        }
+        for (int64_t i = kk; i <= nn; i++) r[i] += 1;
+        for (;;) {
+            if (high < HALF) {
+                if (follow(&w, 0, &opp)) return -1;
+            } else if (low >= HALF) {
+                if (follow(&w, 1, &opp)) return -1;
+                low -= HALF; high -= HALF;
+            } else if (low >= Q1 && high < Q3) {
+                opp++; low -= Q1; high -= Q1;
+            } else break;
+            low <<= 1;
+            high = (high << 1) | 1;
+        }
+    }
+    opp++;
+    if (follow(&w, low < Q1 ? 0 : 1, &opp)) return -1;
+    zr_out[0] = w.zr;
+    return w.n;
 }

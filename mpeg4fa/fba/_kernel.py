@@ -1,4 +1,4 @@
-"""The optional compiled kernel for runs of inter planes (``_arith.c``, built by setup.py when a C compiler is
+"""The optional compiled kernel for runs of inter planes and for inter segments of the encoder (``_arith.c``, built by setup.py when a C compiler is
 present; loaded with ctypes).  ``MPEG4FA_FBA_KERNEL=0`` (or ``MPEG4FA_KERNEL=0``) disables it; without it the
 pure-Python decoder does the same work."""
 
@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-KERNEL_VERSION = 1
+KERNEL_VERSION = 2
 _lib: Any = None
 _error: str | None = None
 
@@ -43,6 +43,8 @@ def load() -> Any:
         p, i = ctypes.c_void_p, ctypes.c_int64
         lib.mpeg4fa_fba_inter.argtypes = [ctypes.c_char_p, i, p, i, i, i, p, i, p, p, p, p, i, p, p, p]
         lib.mpeg4fa_fba_inter.restype = ctypes.c_int64
+        lib.mpeg4fa_fba_encode.argtypes = [i, p, i, p, p, p, i, p]
+        lib.mpeg4fa_fba_encode.restype = ctypes.c_int64
         _lib = lib
         return lib
     _error = "the FBA kernel was not built (no C compiler when mpeg4fa was installed)"

@@ -34,10 +34,11 @@ from .._io import atomic_open
 from ..errors import Diagnostic, ValidationError
 from ..fap import FapStream, write_fap
 from ..fap.checks import check_values
+from . import _kernel
 from .arith import adaptive, encode_segment
 from .reader import ALPHABET_DEFAULTS
 from .tables import (
-    END_CODE, GROUPS, LOW_FAPS, MARKERS, MAX_BOUND_M, OBJECT_START, QP, REWIND, ZERO_RUN,
+    END_CODE, GROUPS, LOW_FAPS, MARKERS, MAX_BOUND_M, OBJECT_START, QP, RANGE_DELTA, REWIND, ZERO_RUN,
     bound_from_m, decoded_fps, default_bounds, frame_rate_fields, high_bound, nearest_frame_rate_fields,
 )
 
@@ -79,8 +80,10 @@ class _PlaneRec:
 
 
 class _Encoder:
-    def __init__(self, s: FapStream, quant: int, intra_every: int, alphabet_defaults: str) -> None:
+    def __init__(self, s: FapStream, quant: int, intra_every: int, alphabet_defaults: str,
+                 kernel: bool = True) -> None:
         self.s = s
+        self.kernel = _kernel.load() if kernel else None
         self.fq = quant
         self.every = intra_every
         self.once = alphabet_defaults == "once"
@@ -101,12 +104,24 @@ class _Encoder:
         self.vis = np.asarray(s.viseme, np.int64)
         self.exp = np.asarray(s.expression, np.int64)
         self.fn = np.asarray(s.frame_numbers, np.int64)
+        self.fnl: list[int] = self.fn.tolist()
         self.steps = np.array([int(QP[f]) * quant if quant else 1 for f in range(69)], np.int64)
         self.hb = high_bound(quant)
         self.hq = quant or 1
         self.bounds: tuple | None = None
         self.records: list[_PlaneRec] = []
-        self.rows: list[tuple] = []
+        T = self.mask.shape[0]
+        self.rec_vals = np.zeros((T, 68), np.float32)      # the reconstruction, plane by plane
+        self.rec_vis = np.zeros((T, 4), np.int16)
+        self.rec_exp = np.zeros((T, 6), np.int16)
+        self.changed = np.ones(T, bool)                    # the mask differs from the previous frame's
+        if T > 1:
+            self.changed[1:] = (self.mask[1:] != self.mask[:-1]).any(axis=1)
+        self.changedl: list[bool] = self.changed.tolist()
+        self.symbuf = np.zeros(68, np.int64)
+        self.segbuf = np.empty(64 * 68 + 64, np.uint8)
+        self.zrbuf = np.zeros(1, np.int64)
+        self.ptrs = (self.symbuf.ctypes.data, self.segbuf.ctypes.data, self.zrbuf.ctypes.data)
         self.pending: list[tuple[int, int, int, bool]] = []   # (plane, end, zeros, last segment)
         self.peeks: list[tuple[int, int]] = []                 # (plane, start)
         self.cur_mask: np.ndarray | None = None
@@ -121,9 +136,8 @@ class _Encoder:
 
     # ------------------------------------------------------------------------------------------ bits
     def put(self, value: int, n: int) -> None:
-        out = self.out
-        for i in range(n - 1, -1, -1):
-            out.append((value >> i) & 1)
+        """The n low bits of ``value``, MSB first (a fixed-length field: no stuffing)."""
+        self.out += format(value, f"0{n}b").encode().translate(_TR)
 
     # ----------------------------------------------------------------------------------------- planes
     def run(self) -> None:
@@ -158,7 +172,6 @@ class _Encoder:
         rec = self.records[k]
         del self.out[rec.start:]
         del self.records[k:]
-        del self.rows[k:]
         self.pending = [p for p in self.pending if p[0] < k]
         self.peeks = [p for p in self.peeks if p[0] < k]
         self.bounds = rec.bounds
@@ -214,30 +227,27 @@ class _Encoder:
 
     def _plane(self, i: int, forced: int | None) -> None:
         m = self.mask[i]
-        intra = (forced is not None or self.cur_mask is None or not np.array_equal(m, self.cur_mask)
+        intra = (forced is not None or self.cur_mask is None or self.changedl[i]
                  or self.since_intra >= self.every)
         start = len(self.out)
         lev = None
         if not intra:
-            low = self.low
-            lev = quantise(self.vals[i, low - 1] - self.prev[low], self.steps[low])
-            pmax, pmin = self.bounds[2], self.bounds[3]  # type: ignore[index]
-            if ((lev > pmax[low]) | (lev < pmin[low])).any():
+            lev = quantise(self.vals[i, self.lowcols] - self.prev[self.low], self.lowsteps)
+            if lev.size and ((lev > self.pmax_low) | (lev < self.pmin_low)).any():
                 intra = True
         snapshot = tuple(a.copy() for a in self.bounds) if (self.once and self.bounds is not None) else None
         self.records.append(_PlaneRec(start, intra, forced or 0, snapshot))
         if i:
             self.peeks.append((i, start))
-        self.put(1 if intra else 0, 1)
-        self.put(1, 2)                               # fba_paramset_mask: FAPs
-        skip = int(self.fn[i] - (self.fn[i - 1] + 1 if i else 0))
+        fnl = self.fnl
+        skip = fnl[i] - (fnl[i - 1] + 1 if i else 0)
         if intra:
+            # is_intra 1, paramset mask 01 (FAPs), is_frame_rate 1 + frame_rate/seconds/frequency_offset,
+            # is_time_code 0
             fr, sec, off = self.rate_fields
-            self.put(1, 1)
-            self.put(fr, 8)
-            self.put(sec, 4)
-            self.put(off, 1)
-            self.put(0, 1)                           # no time code
+            self.put((0b1011 << 14) | (fr << 6) | (sec << 2) | (off << 1), 18)
+        else:
+            self.put(0b001, 3)                       # is_intra 0, paramset mask 01
         if skip:
             self.put(1, 1)
             while skip >= 15:
@@ -270,8 +280,7 @@ class _Encoder:
                 self.put(0, 2)
             else:
                 self.put(1, 2)
-                for b in g:
-                    self.put(int(b), 1)
+                self.out += g.astype(np.uint8).tobytes()
         self.put(0, 1)                               # suggested_gender
         self.put(0, 1)                               # coding_type: predictive
         if self.bounds is None or not self.once:
@@ -314,24 +323,54 @@ class _Encoder:
             self.put(int(e[5]), 1)
             self.pexp = [int(e[0]), min(63, l1 * hq), int(e[2]), min(63, l3 * hq)]
         if low.size:
-            models = (imax[low] - imin[low] + 1).tolist()
-            self._segment(i, models, (lev - imin[low]).tolist(), True)
+            ns_i = (imax[low] - imin[low] + 1).astype(np.int64)
+            if self.kernel is not None:      # a fresh adaptive model codes its first symbol as the uniform one
+                width = int(ns_i.max()) + 1
+                self._kernel_segment(i, np.tile(np.arange(width, dtype=np.int64), (ns_i.size, 1)), ns_i,
+                                     lev - imin[low])
+            else:
+                self._segment(i, ns_i.tolist(), (lev - imin[low]).tolist(), True)
         self.prev[low] = lev * steps
         self.low = low
+        self.lowcols = low - 1
+        self.lowsteps = steps
+        self.pmax_low = pmax[low]
+        self.pmin_low = pmin[low]
         self.cur_mask = m.copy()
-        self.inter = [adaptive(int(n)) for n in (pmax[low] - pmin[low] + 1)]
+        ns = (pmax[low] - pmin[low] + 1).astype(np.int64)
+        width = int(ns.max()) + 1 if ns.size else 1
+        self.R = np.tile(np.arange(width, dtype=np.int64), (ns.size, 1))    # shared with the C kernel
+        self.kn = ns
+        self.rptr, self.knptr = self.R.ctypes.data, self.kn.ctypes.data
+        self.inter = [self.R[j, :int(n) + 1] for j, n in enumerate(ns)]
         self.vis_inter = [adaptive(29), adaptive(29), adaptive(2 * b + 1)]
         self.exp_inter = [adaptive(13), adaptive(2 * b + 1), adaptive(13), adaptive(2 * b + 1)]
         self._row(i)
 
+    def _kernel_segment(self, i: int, R: np.ndarray, ns: np.ndarray, syms: np.ndarray,
+                        ptrs: tuple[int, int] | None = None) -> None:
+        """The low-level segment of plane i coded by the C kernel (models: rows of ``R``, adapted in place)."""
+        self.symbuf[:ns.size] = syms
+        sp, bp, zp = self.ptrs
+        rp, np_ = ptrs if ptrs is not None else (R.ctypes.data, ns.ctypes.data)
+        nb = int(self.kernel.mpeg4fa_fba_encode(ns.size, rp, R.shape[1], np_, sp, bp, self.segbuf.shape[0], zp))
+        if nb < 0:
+            raise ValidationError("FBA kernel: segment buffer exceeded")   # pragma: no cover
+        self.out += self.segbuf[:nb].tobytes()
+        z = int(self.zrbuf[0])
+        if z >= ZERO_RUN - (REWIND - 1):
+            self.pending.append((i, len(self.out), z, True))
+
     def _table(self, m: np.ndarray, table: np.ndarray, sign: int, ms: dict[int, int]) -> None:
         """One new min/max table (§7.6): markers, then m (5 bits) for each masked FAP; ``table`` updated."""
+        parts = []
         for k, f in enumerate(LOW_FAPS):
             if MARKERS[k]:
-                self.put(1, 1)
+                parts.append("1")
             if m[f - 1]:
-                self.put(ms[f], 5)
+                parts.append(format(ms[f], "05b"))
                 table[f] = sign * bound_from_m(ms[f], self.fq)
+        self.out += "".join(parts).encode().translate(_TR)
 
     def _fit_inter(self, i: int, m: np.ndarray, low: np.ndarray, steps: np.ndarray):
         """Inter bounds fitted to the differences of the planes this intra plane governs (until the next
@@ -349,11 +388,13 @@ class _Encoder:
         hi = np.maximum(d.max(axis=0), 0)
         lo = np.maximum(-d.min(axis=0), 0)
         fq = self.fq
-        mh = [_m_for(int(x), fq) for x in hi]
-        ml = [_m_for(int(x), fq) for x in lo]
+        # smallest m with m·60 // fq >= bound  <=>  m·60 >= bound·fq (fq 0: divisor 1)
+        mh_a = np.minimum(MAX_BOUND_M, -(-hi * max(fq, 1) // RANGE_DELTA))
+        ml_a = np.minimum(MAX_BOUND_M, -(-lo * max(fq, 1) // RANGE_DELTA))
+        mh, ml = mh_a.tolist(), ml_a.tolist()
         pmax, pmin = self.bounds[2], self.bounds[3]  # type: ignore[index]
         n_old = (pmax[low] - pmin[low] + 1).astype(np.float64)
-        n_new = np.array([bound_from_m(a, fq) + bound_from_m(b, fq) + 1 for a, b in zip(mh, ml)], np.float64)
+        n_new = (mh_a * RANGE_DELTA // max(fq, 1) + ml_a * RANGE_DELTA // max(fq, 1) + 1).astype(np.float64)
         saved = 0.5 * (j - i - 1) * float(np.sum(np.log2(n_old) - np.log2(n_new)))
         cost = 2 * (18 + 5 * low.size)
         if saved <= cost:
@@ -386,21 +427,24 @@ class _Encoder:
             self.pexp = [int(e[0]), min(63, max(0, p[1] + l1 * hq)), int(e[2]), min(63, max(0, p[3] + l3 * hq))]
         low = self.low
         if low.size:
-            pmin = self.bounds[3]  # type: ignore[index]
-            self._segment(i, self.inter, (lev - pmin[low]).tolist(), True)
-            self.prev[low] += lev * self.steps[low]
+            syms = lev - self.pmin_low
+            if self.kernel is not None:
+                self._kernel_segment(i, self.R, self.kn, syms, (self.rptr, self.knptr))
+            else:
+                self._segment(i, self.inter, syms.tolist(), True)
+            self.prev[low] += lev * self.lowsteps
         self._row(i)
 
     def _row(self, i: int) -> None:
         m = self.mask[i]
-        vals = np.zeros(68, np.float32)
-        vals[self.low - 1] = self.prev[self.low]
-        vis = (*self.pvis, int(self.vis[i, 3])) if m[0] else (0, 0, 0, 0)
-        exp = (*self.pexp, int(self.exp[i, 4]), int(self.exp[i, 5])) if m[1] else (0,) * 6
-        self.rows.append((int(self.fn[i]), m, vals, vis, exp))
+        low = self.low
+        self.rec_vals[i, self.lowcols] = self.prev[low]
+        self.rec_vis[i] = (*self.pvis, int(self.vis[i, 3])) if m[0] else (0, 0, 0, 0)
+        self.rec_exp[i] = (*self.pexp, int(self.exp[i, 4]), int(self.exp[i, 5])) if m[1] else (0,) * 6
 
 
 _PREFIX_BITS = bytes([0] * 23 + [1])
+_TR = bytes.maketrans(b"01", b"\x00\x01")
 
 
 def _check_args(stream: FapStream, quant: int, intra_every: int | None, alphabet_defaults: str) -> int:
@@ -419,24 +463,21 @@ def _check_args(stream: FapStream, quant: int, intra_every: int | None, alphabet
 
 
 def encode_fba(stream: FapStream, *, quant: int = 1, intra_every: int | None = None,
-               alphabet_defaults: str = "per_intra") -> tuple[bytes, FapStream]:
+               alphabet_defaults: str = "per_intra", kernel: bool = True) -> tuple[bytes, FapStream]:
     """Code ``stream`` as an FBA bitstream: (bytes, reconstructed FapStream), where the reconstruction is
     exactly what :func:`~mpeg4fa.fba.read_fba` returns for those bytes (with the same
     ``alphabet_defaults``).  ``quant``: fap_quant 0..31 (0 = steps of 1 FAP unit); ``intra_every``: planes
     between intra planes (default: one per second).  The stream is checked first (D10: values beyond the
-    bitstream limit ±1860·QP are errors)."""
+    bitstream limit ±1860·QP are errors).  ``kernel``: code inter segments with the compiled kernel when it is
+    built (the same bytes)."""
     every = _check_args(stream, quant, intra_every, alphabet_defaults)
     check_values(stream, "default")     # D10: refuses what cannot be coded; the reader repeats the warnings
-    enc = _Encoder(stream, int(quant), every, alphabet_defaults)
+    enc = _Encoder(stream, int(quant), every, alphabet_defaults, kernel)
     enc.run()
-    rows = enc.rows
-    T = len(rows)
+    T = stream.n_frames
     rec = FapStream(
-        fps=enc.fps, frame_numbers=np.array([r[0] for r in rows], np.int64).reshape(T),
-        mask=np.array([r[1] for r in rows], bool).reshape(T, 68),
-        values=np.array([r[2] for r in rows], np.float32).reshape(T, 68),
-        viseme=np.array([r[3] for r in rows], np.int16).reshape(T, 4),
-        expression=np.array([r[4] for r in rows], np.int16).reshape(T, 6),
+        fps=enc.fps, frame_numbers=np.array(stream.frame_numbers, np.int64), mask=np.array(stream.mask, bool),
+        values=enc.rec_vals, viseme=enc.rec_vis, expression=enc.rec_exp,
         source=stream.source, record_lines=np.zeros(T, np.int32), warnings=list(enc.warnings))
     data = np.packbits(np.frombuffer(bytes(enc.out), np.uint8)).tobytes()
     return data, rec
