@@ -1,7 +1,7 @@
 """Benchmark of the FBA bitstream codec (mpeg4fa.fba, issue 21).
 
-1. Speed on a 68-FAP, 25 fps stream (``--seconds`` of animation, default 120): encode, decode with the
-   pure-Python path, decode with the compiled kernel; ratios to real time against the goals (decode >= 100x
+1. Speed on a 68-FAP, 25 fps stream (``--seconds`` of animation, default 120): encode and decode with the
+   pure-Python path and with the compiled kernel; ratios to real time against the goals (decode >= 100x
    pure Python, >= 1000x with the kernel; encode >= half the decode speed).  CPU seconds of this process are
    used for the ratios (the machine is shared; wall-clock figures and the load average are printed too).
 2. Bit rate at the default quantisation (quant 1, one intra plane per second) for the real .fap files in
@@ -66,24 +66,26 @@ def speech_stream(seconds: float, fps: float = 25.0, seed: int = 0) -> FapStream
 
 def part_speed(seconds: float) -> None:
     s = speech_stream(seconds)
-    (data, rec), we, ce = timed(lambda: encode_fba(s))
+    (data, rec), wep, cep = timed(lambda: encode_fba(s, kernel=False))
     _, wp, cp = timed(lambda: read_fba(data, kernel=False))
     have_k = _kernel.load() is not None
-    if have_k:
-        r, wk, ck = timed(lambda: read_fba(data))
-        assert r == rec
     print(f"1. speed: 68 FAPs, 25 fps, {seconds:g} s of animation, quant 1 ({len(data)} bytes, "
           f"{8 * len(data) / seconds:.0f} bit/s); load average {os.getloadavg()[0]:.1f}")
     print(f"   {'':<22}{'CPU s':>8}{'wall s':>8}{'x real time':>13}   goal")
-    print(f"   {'encode':<22}{ce:8.2f}{we:8.2f}{seconds / ce:13.0f}   >= half the decode speed")
+    print(f"   {'encode, pure Python':<22}{cep:8.2f}{wep:8.2f}{seconds / cep:13.0f}   >= half the decode speed")
     print(f"   {'decode, pure Python':<22}{cp:8.2f}{wp:8.2f}{seconds / cp:13.0f}   >= 100x")
     if have_k:
+        (data_k, rec_k), wek, cek = timed(lambda: encode_fba(s))
+        assert data_k == data and rec_k == rec
+        r, wk, ck = timed(lambda: read_fba(data))
+        assert r == rec
+        print(f"   {'encode, C kernel':<22}{cek:8.2f}{wek:8.2f}{seconds / cek:13.0f}   >= half the decode speed")
         print(f"   {'decode, C kernel':<22}{ck:8.2f}{wk:8.2f}{seconds / ck:13.0f}   >= 1000x  "
               f"(one hour in {3600 * ck / seconds:.2f} s; goal <= 3.6 s)")
-        print(f"   encode / decode: {cp / ce:.2f} of the pure-Python decode speed, {ck / ce:.2f} of the kernel's")
+        print(f"   encode / decode speed: {cp / cep:.2f} (pure Python), {ck / cek:.2f} (C kernel)")
     else:
         print(f"   C kernel not available: {_kernel.unavailable_reason()}")
-        print(f"   encode / decode (pure Python): {cp / ce:.2f}")
+        print(f"   encode / decode speed (pure Python): {cp / cep:.2f}")
 
 
 def error_fapu(s: FapStream, rec: FapStream) -> tuple[float, float]:
