@@ -99,3 +99,12 @@ def test_validate_stream_and_conformance_accept_bitstreams(tmp_path):
     r = run("conformance", "-k", "^fba_")
     assert r.returncode == 0, r.stdout + r.stderr
     assert "20 cases: 20 passed" in r.stdout
+
+
+def test_say_writes_fba_and_wav(tmp_path):
+    out = tmp_path / "hi.fba"
+    r = run("say", "Bob, maybe :-) pop music", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "hi.wav").is_file()
+    s = read_fba(out)
+    assert s.n_frames > 10 and s.mask[:, 1].any()     # the emoticon's FAP 2 expression is coded
