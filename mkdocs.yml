@@ -31,6 +31,7 @@ nav:
   - Languages and audio: languages.md
   - Web player: web.md
   - Batch and Dask: batch.md
+  - FBA bitstream: fba.md
   - Performance: performance.md
   - Testing: testing.md
 exclude_docs: |

@@ -59,6 +59,14 @@ fill = Extension(
     optional=True,
 )
 
+# the FBA bitstream's inter-plane arithmetic-decoding kernel (mpeg4fa/fba/_arith.c, ctypes), optional likewise
+fba = Extension(
+    "mpeg4fa.fba._arith",
+    sources=["mpeg4fa/fba/_arith.c"],
+    extra_compile_args=["-O3"],
+    optional=True,
+)
+
 # The wheel ships the conformance *cases* (conformance/cases/ as the package mpeg4fa._conformance), not their
 # generator (conformance/*.py stays in the checkout).  Each case folder is listed as a package of its own so that
 # setuptools ships its files on purpose (not as undeclared implicit packages, which it warns about).
@@ -89,5 +97,5 @@ setup(
         **{pkg: ["*.toml", "*.json", "*.md", "*.csv"] for pkg in _facedef_packages},
         **{pkg: ["*"] for pkg in _case_packages},
     },
-    ext_modules=[fill],
+    ext_modules=[fill, fba],
 )
