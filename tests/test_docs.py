@@ -77,6 +77,20 @@ def scratch(tmp_path_factory, realdata):
     shutil.copy(realdata / "xface" / "alice.fdp", d / "alice.fdp")
     shutil.copy(realdata / "candide" / "candide3_stripped.wfm", d / "candide3.wfm")
     shutil.copy(realdata / "mediapipe" / "canonical_face_model.obj", d / "face.obj")
+    # the rig bridges' inputs (made by mpeg4fa from the same stream), a small corpus, bitstreams, a personality
+    shutil.copy(d / "talk.fap", d / "s.fap")
+    sh("mpeg4fa retarget s.fap -o capture.csv --to arkit && mpeg4fa retarget s.fap -o azure.json --to oculus"
+       " && mpeg4fa retarget s.fap -o cues.tsv --to rhubarb && mpeg4fa decode s.fap -o avatar.glb --rig arkit")
+    (d / "corpus" / "speech").mkdir(parents=True)
+    shutil.copy(d / "talk.fap", d / "corpus" / "talk.fap")
+    shutil.copy(realdata / "xface" / "joy.fap", d / "corpus" / "joy.fap")
+    shutil.copy(realdata / "speech" / "hello_welcome.json", d / "corpus" / "speech" / "hello.json")
+    sh("mpeg4fa lipsync corpus/speech/hello.json -o corpus/speech/hello.fap")
+    (d / "list.csv").write_text("path\ncorpus/talk.fap\ncorpus/joy.fap\n")
+    sh("mpeg4fa fap convert talk.fap talk.fba && cp talk.fba long.fba")
+    from mpeg4fa._data import data_path as _dp
+
+    shutil.copy(_dp("facedefs") / "prosody" / "calm.toml", d / "my.toml")
     # a mesh with feature points for `author`: the MediaPipe mesh with the 84 points its importer estimates
     import json
 
