@@ -108,3 +108,26 @@ def test_say_writes_fba_and_wav(tmp_path):
     assert (tmp_path / "hi.wav").is_file()
     s = read_fba(out)
     assert s.n_frames > 10 and s.mask[:, 1].any()     # the emoticon's FAP 2 expression is coded
+
+
+def test_every_stream_reader_takes_a_bitstream(tmp_path):
+    """retarget, web and batch read FBA bitstreams like .fap files (recognised by the start code)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    cli = Path(sys.executable).with_name("mpeg4fa")
+    src = tmp_path / "t.txt"
+    src.write_text("_ 0 0.1\nm 0.1 0.2\nA: 0.2 0.5\np 0.5 0.58\n")
+
+    def run(*args):
+        r = subprocess.run([str(cli), *map(str, args)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        return r
+
+    run("lipsync", src, "-o", "s.fba")
+    assert (tmp_path / "s.fba").read_bytes()[:4] == b"\x00\x00\x01\xba"
+    run("retarget", "s.fba", "-o", "s.csv", "--to", "arkit")
+    assert (tmp_path / "s.csv").read_text().startswith("Timecode")
+    run("batch", "convert", "s.fba", "--out", "out", "-q")
+    assert list((tmp_path / "out").glob("s.*"))

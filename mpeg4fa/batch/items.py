@@ -92,7 +92,7 @@ def decode_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     """``mpeg4fa decode STREAM -o OUT`` for one stream (same options, same bytes)."""
     from ..animate import decode as decode_all, decode_iter
     from ..export import format_for, write
-    from ..fap import iter_fap, read_fap
+    from ..fba.streams import iter_stream as iter_fap, read_stream as read_fap   # .fap or FBA (start code)
     from ..model import parse_fapu_option
 
     path = item["path"]
@@ -144,7 +144,7 @@ def decode_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
 def render_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     """``mpeg4fa render STREAM -o OUT.mp4|OUT.png`` for one stream."""
     from ..animate import decode
-    from ..fap import read_fap
+    from ..fba.streams import read_stream as read_fap   # .fap or an FBA bitstream (by its start code)
     from ..render import check_gl
     from ..render.video import probe_media, render_png, render_video
 
@@ -183,7 +183,7 @@ def render_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
 
 def quality_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     """``mpeg4fa quality STREAM --timings T --json`` for one stream: the JSON it prints, as a file."""
-    from ..fap import read_fap
+    from ..fba.streams import read_stream as read_fap   # .fap or an FBA bitstream (by its start code)
     from ..quality import lipsync_quality, mesh_quality
     from ..speech import read_timings
 
@@ -218,13 +218,17 @@ def quality_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
 # ---- convert -----------------------------------------------------------------------------------------------
 
 def convert_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
-    """``mpeg4fa fap convert IN OUT`` for one stream."""
-    from ..fap import read_fap, write_fap
+    """``mpeg4fa fap convert IN OUT`` for one stream (.fap or an FBA bitstream in; the output's format from
+    ``--format`` or its suffix, D15)."""
+    from ..fba.streams import read_stream, write_stream
 
-    s = read_fap(item["path"], lenient=bool(o.get("lenient")),
-                 range_check="strict" if o.get("strict") else o.get("range_check", "default"),
-                 v20_divisor=float(o.get("v20_divisor", 1.0)))
-    write_fap(s, out_path)
+    s = read_stream(item["path"], lenient=bool(o.get("lenient")),
+                    range_check="strict" if o.get("strict") else o.get("range_check", "default"),
+                    v20_divisor=float(o.get("v20_divisor", 1.0)),
+                    alphabet_defaults=o.get("alphabet_defaults") or "per_intra",
+                    legacy_start_codes=o.get("legacy_start_codes") or "accept")
+    write_stream(s, out_path, fmt=o.get("fmt"), quant=int(o.get("quant") or 1), intra_every=o.get("intra_every"),
+                 alphabet_defaults=o.get("alphabet_defaults") or "per_intra")
     return stream_figures(s) | {"version_read": s.version} | _warnings(list(s.warnings))
 
 
@@ -237,7 +241,7 @@ def validate_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     """``mpeg4fa validate [SCENE] --stream ITEM --json`` for one stream (or ``validate ITEM --json`` for a
     scene), the findings list as a file."""
     from ..errors import ParseError
-    from ..fap import read_fap
+    from ..fba.streams import read_stream as read_fap   # .fap or an FBA bitstream (by its start code)
     from ..model import default_model_path
     from ..scene import load as load_scene
     from ..validate import validate

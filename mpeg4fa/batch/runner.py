@@ -51,7 +51,7 @@ class BatchResult:
         """The one summary line the CLI prints."""
         rate = f", {len(self.records) / self.engine_seconds:.1f} items/s" if self.engine_seconds > 0 and \
             self.records else ""
-        head = f"batch {self.task}: {self.total} items: {self.done} done"
+        head = f"batch {self.task}: {self.total} item{'' if self.total == 1 else 's'}: {self.done} done"
         if self.skipped:
             head += f" ({self.skipped} already)"
         head += f", {self.failed} failed"

@@ -8,6 +8,8 @@ Without libespeak-ng the phoneme timings built in below are used and the video h
 
 from __future__ import annotations
 
+import functools
+
 import time
 from pathlib import Path
 
@@ -69,7 +71,7 @@ def demo(out_dir: str, text: str, size: int, no_video: bool, prosody: str, proso
 
         utt = say(text, fps=fps, calibration=calibration)
         stream = utt.stream
-        events = (lambda: utterance_prosody(utt))
+        events = functools.partial(utterance_prosody, utt)
         from ..speech.espeak import write_wav
 
         audio = out / "demo.wav"
@@ -81,7 +83,7 @@ def demo(out_dir: str, text: str, size: int, no_video: bool, prosody: str, proso
 
         timings = parse_timings(FALLBACK_TIMINGS, "<demo timings>")
         stream = lipsync(timings, fps=fps, calibration=calibration)
-        events = (lambda: from_timings(timings))
+        events = functools.partial(from_timings, timings)
         notes.append(f"speech: built-in phoneme timings, no sound ({exc.message})")
     if pers is not None:
         plan = apply_prosody(stream, events(), pers, prosody_seed)

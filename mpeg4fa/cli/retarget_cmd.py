@@ -79,7 +79,7 @@ def retarget(input, output, to, from_, onto, map_file, fmt, viseme_format, fps, 
         write_fap(stream, output)
         summary.update(frames=stream.n_frames, fps=fps, faps=[j + 1 for j in range(68) if stream.mask[:, j].any()])
     else:
-        from ..fap import read_fap
+        from ..fba.streams import read_stream as read_fap   # .fap or an FBA bitstream (by its start code)
 
         stream = read_fap(input, lenient=lenient)
         diags += stream.warnings

@@ -53,7 +53,7 @@ def web(stream, model_path, output, audio, max_targets, basis, morph_normals, me
             raise click.UsageError("give a STREAM (.fap), or --serve to serve an existing page")
     else:
         from ..animate import decode
-        from ..fap import read_fap
+        from ..fba.streams import read_stream as read_fap   # .fap or an FBA bitstream (by its start code)
         from ..model import load_model
         from ..web import write_site
 

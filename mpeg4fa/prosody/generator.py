@@ -238,17 +238,17 @@ def _plan_head(p: Prosody, pers: Personality, rng: np.random.Generator, out: Pla
 
 
 def _plan_initial(p: Prosody, pers: Personality, rng: np.random.Generator, out: Plan) -> None:
-    I = pers["initial"]
+    ini = pers["initial"]
     for s, _ in out.speech:
         out.onsets.append(s)
-        take = rng.random() < I["probability"]
-        d, u = I["down"].sample(rng), I["up"].sample(rng)
+        take = rng.random() < ini["probability"]
+        d, u = ini["down"].sample(rng), ini["up"].sample(rng)
         if not take:
             continue
-        t0 = max(0.0, s - I["lead_s"])
+        t0 = max(0.0, s - ini["lead_s"])
         out.initials.append(s)
-        out.movements.append(Movement("initial", "x", t0, t0 + I["down_s"] + I["up_s"], -u, 0,
-                                      down=d, main=I["down_s"] / (I["down_s"] + I["up_s"])))
+        out.movements.append(Movement("initial", "x", t0, t0 + ini["down_s"] + ini["up_s"], -u, 0,
+                                      down=d, main=ini["down_s"] / (ini["down_s"] + ini["up_s"])))
 
 
 def _plan_brows(p: Prosody, pers: Personality, rng: np.random.Generator, out: Plan) -> None:
@@ -381,14 +381,14 @@ def render(pl: Plan, times: np.ndarray) -> np.ndarray:
             head[i0:i1, 0] += f
             head[i0:i1, 1] += np.abs(f) * m.yaw_sign
     # idle sway: full in silence, speech_scale in speech (C¹ transitions over 0.3 s)
-    I = pers["idle"]
+    idle = pers["idle"]
     sp = np.zeros(t.size)
     for s, e in pl.speech:
         i0, i1 = np.searchsorted(t, [s - 0.3, e + 0.3])
         tt = t[i0:i1]
         sp[i0:i1] = np.maximum(sp[i0:i1], np.minimum(_smooth((tt - s + 0.3) / 0.3), _smooth((e + 0.3 - tt) / 0.3)))
-    scale = I["head"] * (1 - sp * (1 - I["speech_scale"]))
-    per = np.array(I["periods_s"])
+    scale = idle["head"] * (1 - sp * (1 - idle["speech_scale"]))
+    per = np.array(idle["periods_s"])
     for ax, w in ((0, 1.0), (1, 0.8), (2, 0.4)):
         s = np.sin(2 * np.pi * t[:, None] / per[None, :] + pl.idle_phase[ax][None, :]).sum(axis=1) / 3
         head[:, ax] += w * scale * s

@@ -13,7 +13,7 @@ def decode_rig(stream_path: str | None, model_path: str | None, output: str, rig
     """Write the model with the rig's named morph targets and the stream's weights (docs/rigs.md)."""
     from ..cli._common import echo_json
     from ..errors import UnsupportedError
-    from ..fap import read_fap
+    from ..fba.streams import read_stream as read_fap   # .fap or an FBA bitstream (by its start code)
     from ..fap.stream import FapStream
     from ..model import load_model
     from . import load_rig, stream_to_curves
