@@ -44,16 +44,17 @@ _ 1.10 1.40
 
 
 def demo_stream(repeat: int = 1):
-    """The demo's stream without espeak: lipsync of TIMINGS (said ``repeat`` times, 1.4 s each) plus blinks
-    and a nod (mpeg4fa demo)."""
-    from mpeg4fa.cli.demo_cmd import add_life
+    """The demo's stream without espeak: lipsync of TIMINGS (said ``repeat`` times, 1.4 s each) plus its visual
+    prosody (nods, brows, blinks: what mpeg4fa demo adds)."""
+    from mpeg4fa.prosody import apply_prosody, from_timings
     from mpeg4fa.speech import lipsync, parse_timings
 
     rows = [line.split() for line in TIMINGS.splitlines()]
     text = "".join(f"{ph} {float(a) + 1.4 * k:.2f} {float(b) + 1.4 * k:.2f}\n" for k in range(repeat)
                    for ph, a, b in rows)
-    st = lipsync(parse_timings(text, "<timings>"), fps=25.0)
-    add_life(st, 25.0)
+    timings = parse_timings(text, "<timings>")
+    st = lipsync(timings, fps=25.0)
+    apply_prosody(st, from_timings(timings), seed=0)
     return st
 
 

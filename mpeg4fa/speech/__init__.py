@@ -29,16 +29,10 @@ from .timings import (FORMATS, Bookmark, Timings, format_pho, format_plain, form
                       read_timings)
 
 
-def say(*args, **kwargs):
-    """See :func:`mpeg4fa.speech.say.say` (imported lazily: it loads the espeak-ng bindings)."""
-    import importlib
-
-    module = importlib.import_module(f"{__name__}.say")
-    globals()["say"] = _say_function    # loading the submodule rebinds the package's `say` to the module
-    return module.say(*args, **kwargs)
-
-
-_say_function = say
+# The submodule is loaded here, before `say` is bound to its function: a later `import mpeg4fa.speech.say`
+# finds the module in sys.modules and leaves the package's `say` the function (loading it later would rebind the
+# package attribute to the module).  It is light: the espeak-ng library itself is loaded on first use.
+from .say import say  # noqa: E402
 
 
 __all__ = [

@@ -132,7 +132,8 @@ def _known() -> set[str]:
 def canonical(label: str) -> str | None:
     """The label without ignored marks (stress, tones, ties): the derived phoneme's name."""
     segs = parse_label(label)
-    return None if segs is None else "".join(s.text for s in segs)
+    # NFC: combining marks in canonical order (U+0318 before U+0303), so that canonical(canonical(x)) == canonical(x)
+    return None if segs is None else unicodedata.normalize("NFC", "".join(s.text for s in segs))
 
 
 def _clamp(x: float, lo: float = 0.0, hi: float = 1.0) -> float:
