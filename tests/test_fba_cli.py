@@ -131,3 +131,23 @@ def test_every_stream_reader_takes_a_bitstream(tmp_path):
     assert (tmp_path / "s.csv").read_text().startswith("Timecode")
     run("batch", "convert", "s.fba", "--out", "out", "-q")
     assert list((tmp_path / "out").glob("s.*"))
+
+
+def test_batch_retarget_equals_retarget_alone(tmp_path):
+    """``mpeg4fa batch retarget`` (the sixth batch task) writes the same bytes as ``mpeg4fa retarget``."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    cli = Path(sys.executable).with_name("mpeg4fa")
+    (tmp_path / "t.txt").write_text("_ 0 0.1\nm 0.1 0.2\nA: 0.2 0.5\np 0.5 0.58\n")
+
+    def run(*args):
+        r = subprocess.run([str(cli), *map(str, args)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        return r
+
+    run("lipsync", "t.txt", "-o", "s.fap")
+    run("retarget", "s.fap", "-o", "alone.json", "--to", "oculus")
+    run("batch", "retarget", "s.fap", "--out", "out", "--to", "oculus", "-q")
+    assert (tmp_path / "out" / "s.json").read_bytes() == (tmp_path / "alone.json").read_bytes()

@@ -309,3 +309,19 @@ def _warm_decode(model: Any, backend: str) -> None:
     s = FapStream(fps=25.0, frame_numbers=np.zeros(1, np.int64), mask=mask, values=np.zeros((1, 68), np.float32),
                   viseme=np.zeros((1, 4), np.int16), expression=np.zeros((1, 6), np.int16))
     decode(model, s, exact=False, backend=backend)
+
+
+# ---- retarget ----------------------------------------------------------------------------------------------
+
+def retarget_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
+    """``mpeg4fa retarget IN -o OUT --to|--from|--onto ...`` for one input (docs/rigs.md)."""
+    from ..rigs.retarget import retarget_file
+
+    keys = ("to", "from_", "onto", "map_file", "fmt", "viseme_format", "fps", "capture_fps", "highlevel",
+            "lenient")
+    opts = {k: o[k] for k in keys if k in o and o[k] is not None}
+    if not any(opts.get(k) for k in ("to", "from_", "onto")):
+        opts["to"] = "arkit"                       # the default bridge: ARKit-52 weight curves
+    summary, diags = retarget_file(item["path"], str(out_path), **opts)
+    figures = {k: v for k, v in summary.items() if k != "output" and isinstance(v, (int, float, str))}
+    return figures | _warnings(list(diags))

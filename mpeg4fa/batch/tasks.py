@@ -138,3 +138,16 @@ register_task(Task(
     "Check FAP streams against a face model (or face scenes).",
     cli=("mpeg4fa.cli.validate_cmd", "validate", ("select", "ignore", "no_motion", "face")),
     extra_cli=("mpeg4fa.cli.batch_cmd", "validate_extra"), warm=_WARM))
+
+
+def _retarget_suffix(options: dict[str, Any]) -> str:
+    from ..rigs.retarget import output_suffix
+
+    return output_suffix(options.get("to"), options.get("from_"), options.get("onto"), options.get("fmt"))
+
+
+register_task(Task(
+    "retarget", f"{_ITEMS}:retarget_item", _retarget_suffix,
+    "Retarget FAP streams to ARKit, Oculus visemes or Rhubarb cues (or rig files to FAP streams).",
+    cli=("mpeg4fa.cli.retarget_cmd", "retarget", ("to", "from_", "onto", "map_file", "fmt", "viseme_format",
+                                                  "fps", "capture_fps", "highlevel", "lenient"))))

@@ -3,22 +3,9 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import click
 
 from ._common import echo_json, json_option
-
-
-def _out_format(output: str, fmt: str | None, allowed: tuple[str, ...]) -> str:
-    if fmt:
-        if fmt not in allowed:
-            raise click.UsageError(f"--format {fmt}: expected one of {', '.join(allowed)}")
-        return fmt
-    suf = Path(output).suffix.lower().lstrip(".")
-    if suf in allowed:
-        return suf
-    raise click.UsageError(f"cannot tell the output format of {output!r}: use --format ({', '.join(allowed)})")
 
 
 @click.command("retarget")
@@ -49,70 +36,11 @@ def retarget(input, output, to, from_, onto, map_file, fmt, viseme_format, fps, 
              as_json, quiet):
     """Convert between FAP streams and rigs: ``--to`` (FAP stream INPUT), ``--from`` (rig file INPUT ->
     .fap) or ``--onto AVATAR.glb`` (FAP stream INPUT -> animated GLB)."""
-    from .. import rigs
-    from ..errors import Diagnostic
+    from ..rigs.retarget import retarget_file
 
-    if sum(x is not None for x in (to, from_, onto)) != 1:
-        raise click.UsageError("give exactly one of --to, --from, --onto")
-    diags: list[Diagnostic] = []
-    summary: dict = {"output": output}
-    if from_ is not None:
-        from ..fap import write_fap
-
-        if from_ == "arkit":
-            rig = rigs.load_rig("arkit", map_file)
-            curves = rigs.read_arkit(input, lenient=lenient, fps=capture_fps)
-        else:
-            from ..rigs.visemes import read_rhubarb, read_visemes
-
-            rig = rigs.load_rig("oculus", None if from_ == "rhubarb" else map_file)
-            if from_ == "rhubarb":
-                curves = read_rhubarb(input, rigs.load_cues(map_file), fps=fps)
-            else:
-                curves = read_visemes(input, rig, fps=fps, lenient=lenient, format=viseme_format)
-        diags += curves.warnings
-        if curves.n_frames == 0:
-            from ..errors import ParseError
-
-            raise ParseError("no frames (nothing to convert)", source=str(input))
-        stream = rigs.curves_to_stream(curves, rig, fps=fps, highlevel=highlevel)
-        write_fap(stream, output)
-        summary.update(frames=stream.n_frames, fps=fps, faps=[j + 1 for j in range(68) if stream.mask[:, j].any()])
-    else:
-        from ..fba.streams import read_stream as read_fap   # .fap or an FBA bitstream (by its start code)
-
-        stream = read_fap(input, lenient=lenient)
-        diags += stream.warnings
-        if onto is not None:
-            from ..rigs.glb import animate_onto
-
-            rig_list = [rigs.load_rig("arkit", map_file), rigs.load_rig("oculus")]
-            curves = {r.name: rigs.stream_to_curves(stream, r) for r in rig_list}
-            summary.update(animate_onto(onto, curves, rig_list, output, diags))
-        elif to == "arkit":
-            rig = rigs.load_rig("arkit", map_file)
-            curves = rigs.stream_to_curves(stream, rig)
-            kind = _out_format(output, fmt, ("csv", "json"))
-            (rigs.write_arkit_csv if kind == "csv" else
-             lambda c, p, f: rigs.write_weight_json(c, p, f, "arkit"))(curves, output, stream.fps)
-            summary.update(frames=curves.n_frames, format=kind)
-        elif to == "oculus":
-            from ..rigs.visemes import write_oculus_json
-
-            _out_format(output, fmt, ("json",))
-            rig = rigs.load_rig("oculus", map_file)
-            curves = rigs.stream_to_curves(stream, rig)
-            write_oculus_json(curves, output, stream.fps)
-            summary.update(frames=curves.n_frames, format="json")
-        else:
-            from ..rigs.visemes import cue_track, write_rhubarb
-
-            kind = _out_format(output, fmt, ("tsv", "json"))
-            rig = rigs.load_rig("oculus")
-            curves = rigs.stream_to_curves(stream, rig)
-            cues = cue_track(curves.weights, curves.times, rigs.load_cues(map_file), stream.fps)
-            write_rhubarb(cues, output, kind)
-            summary.update(cues=len(cues), format=kind)
+    summary, diags = retarget_file(input, output, to=to, from_=from_, onto=onto, map_file=map_file, fmt=fmt,
+                                   viseme_format=viseme_format, fps=fps, capture_fps=capture_fps,
+                                   highlevel=highlevel, lenient=lenient)
     if not quiet:
         for d in diags:
             click.echo(str(d), err=True)
