@@ -24,6 +24,15 @@ def _mask(*faps: int) -> str:
     return " ".join(bits)
 
 
+# a small face scene: one mesh (a 9 × 9 grid), no tables (simplify keeps what there is)
+_GRID = [(x, y, 0.0) for y in range(9) for x in range(9)]
+_TRIS = [i for y in range(8) for x in range(8) for i in (y * 9 + x, y * 9 + x + 1, (y + 1) * 9 + x, -1,
+                                                          y * 9 + x + 1, (y + 1) * 9 + x + 1, (y + 1) * 9 + x, -1)]
+TINY_FACE = ("#VRML V2.0 utf8\nFace { fdp FDP { faceSceneGraph [ Shape { geometry DEF Skin IndexedFaceSet { "
+             "coord Coordinate { point [ " + ", ".join(f"{x} {y} {z}" for x, y, z in _GRID) + " ] } "
+             "coordIndex [ " + " ".join(map(str, _TRIS)) + " ] } } ] } }\n")
+
+
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     d = tmp_path_factory.mktemp("inputs")
@@ -39,6 +48,7 @@ def files(tmp_path_factory):
     (d / "s.wrl.gz").write_bytes(gzip.compress((d / "s.fap").read_bytes()))
     (d / "t.txt").write_text("_ 0 0.1\nm 0.1 0.2\nA: 0.2 0.5\n")
     (d / "empty.txt").write_text("")
+    (d / "tiny.wrl").write_text(TINY_FACE)
     return d
 
 
@@ -63,6 +73,8 @@ WRITERS = [
     ("fap-convert", ["fap", "convert", "s.fap", "{out}/o.fap"], "o.fap"),
     ("lipsync", ["lipsync", "t.txt", "-o", "{out}/o.fap"], "o.fap"),
     ("demo", ["demo", "-o", "{out}/demo", "--no-video"], "demo"),
+    ("say", ["say", "Hi there.", "-o", "{out}/x.mp4", "--size", "64"], "x.mp4"),
+    ("simplify", ["simplify", "tiny.wrl", "--target", "40", "-o", "{out}/small.wrl"], "small.wrl"),
 ]
 
 
