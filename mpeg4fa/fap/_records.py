@@ -12,17 +12,19 @@ same result.  Neither changes the shared :class:`Context` unless it succeeds.
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import Diagnostic, ParseError
+from ..errors import Diagnostic, LimitError, ParseError
+from ..limits import MAX_NUMBER_CHARS, short_token
 from . import checks as C
 
 #: A number token (D14.7): integer or decimal, optional sign and exponent.
-NUM_RE = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
+NUM_RE = re.compile(r"[+-]?(?:[0-9]++(?:\.[0-9]*+)?|\.[0-9]++)(?:[eE][+-]?[0-9]++)?\Z")  # possessive: linear (#29)
 TOKEN_RE = re.compile(r"[^ \t]+")
 _NONFINITE = {"nan", "inf", "infinity"}
 
@@ -108,7 +110,7 @@ def clean_mask(line: str) -> MaskInfo | None:
     """MaskInfo for a mask line that needs no message (68 tokens 0/1, or 69 with a trailing 0), else None."""
     if line.strip("01 \t"):
         return None
-    toks = line.split()
+    toks = line.split(None, 69)                  # at most 70 pieces: a huge line costs no token list
     n = len(toks)
     if n != 68 and not (n == 69 and toks[68] == "0"):
         return None
@@ -120,35 +122,50 @@ def clean_mask(line: str) -> MaskInfo | None:
 def parse_mask(ctx: Context, line: str, lno: int) -> MaskInfo:
     """The mask line ``line`` (D14.6), raising positioned errors; lenient mode warns about a 69th token other
     than 0 and ignores it (D14.10)."""
-    toks = [(m.start() + 1, m.group()) for m in TOKEN_RE.finditer(line)]
+    toks, total = line_tokens(line, 70)
     for k, (col, t) in enumerate(toks[:68]):
         if t not in ("0", "1"):
-            raise ctx.error(f"mask token {k + 1} (FAP {k + 1}) is {t!r}; expected 0 or 1", lno, col, line)
+            raise ctx.error(f"mask token {k + 1} (FAP {k + 1}) is {short_token(t)!r}; expected 0 or 1", lno, col,
+                            line)
     if len(toks) < 68:
         raise ctx.error(f"mask line has {len(toks)} token{'s' if len(toks) != 1 else ''}; expected 68 "
                         f"(one 0/1 per FAP 1..68, D14.6)", lno, len(line.rstrip(" \t")) + 1, line)
     if len(toks) > 69:
-        raise ctx.error(f"mask line has {len(toks)} tokens; expected 68 (or 69 with a trailing 0, D14.6)",
+        raise ctx.error(f"mask line has {total} tokens; expected 68 (or 69 with a trailing 0, D14.6)",
                         lno, toks[69][0], line)
     if len(toks) == 69 and toks[68][1] != "0":
         col, t = toks[68]
         if not ctx.lenient:
-            raise ctx.error(f"mask token 69 is {t!r}; only a trailing 0 is accepted after the 68 FAP tokens "
+            raise ctx.error(f"mask token 69 is {short_token(t)!r}; only a trailing 0 is accepted after the 68 FAP tokens "
                             f"(D14.6; --lenient ignores it)", lno, col, line)
-        ctx.warn(f"mask token 69 is {t!r}; ignored (lenient, D14.10)", lno, col)
+        ctx.warn(f"mask token 69 is {short_token(t)!r}; ignored (lenient, D14.10)", lno, col)
     return MaskInfo.from_mask(np.array([t for _, t in toks[:68]]) == "1")
 
 
 # ----------------------------------------------------------------------------------- reference path
 
+def line_tokens(line: str, cap: int) -> tuple[list[tuple[int, str]], int]:
+    """The first ``cap`` tokens of ``line`` as (1-based column, text), and the number of tokens in all (counted
+    without a list when there are more: a hostile line of 10**7 tokens costs no token objects)."""
+    toks = [(m.start() + 1, m.group()) for m in itertools.islice(TOKEN_RE.finditer(line), cap)]
+    if len(toks) < cap:
+        return toks, len(toks)
+    b = np.frombuffer(line.encode("utf-8", "surrogatepass"), np.uint8)
+    sep = (b == 32) | (b == 9)
+    return toks, int(np.count_nonzero(sep[:-1] & ~sep[1:])) + int(not sep[0])
+
+
 def _number(ctx: Context, tok: str, what: str, lno: int, col: int, line: str) -> float:
+    if len(tok) > MAX_NUMBER_CHARS:
+        raise LimitError(f"{what} value {short_token(tok)!r} is longer than {MAX_NUMBER_CHARS} characters (the "
+                         f"limit for a number)", source=ctx.source, line=lno, col=col, snippet=line)
     if not NUM_RE.match(tok):
         if tok.lstrip("+-").lower() in _NONFINITE:
             raise ctx.error(f"{what} value {tok!r} is not a finite number", lno, col, line)
-        raise ctx.error(f"{what} value {tok!r} is not a number", lno, col, line)
+        raise ctx.error(f"{what} value {short_token(tok)!r} is not a number", lno, col, line)
     v = float(tok)
     if not math.isfinite(v):
-        raise ctx.error(f"{what} value {tok!r} is not a finite number", lno, col, line)
+        raise ctx.error(f"{what} value {short_token(tok)!r} is not a finite number", lno, col, line)
     return v
 
 
@@ -165,20 +182,21 @@ def slow_chunk(ctx: Context, ml: list[str], mlno: list[int], vl: list[str], vlno
         for i in range(n):
             info = parse_mask(ctx, ml[i], mlno[i])
             line, lno = vl[i], vlno[i]
-            toks = [(m.start() + 1, m.group()) for m in TOKEN_RE.finditer(line)]
+            toks, k = line_tokens(line, info.n_std + 2)
             fcol, ftok = toks[0]
             fv = _number(ctx, ftok, "frame number", lno, fcol, line)
             if fv < 0 or math.copysign(1.0, fv) < 0 or not fv.is_integer():
-                raise ctx.error(f"frame number {ftok!r} is not a non-negative integer (D14.7)", lno, fcol, line)
+                raise ctx.error(f"frame number {short_token(ftok)!r} is not a non-negative integer (D14.7)", lno,
+                                fcol, line)
             if fv >= C.MAX_FRAME:
-                raise ctx.error(f"frame number {ftok} is too large (limit 2**53)", lno, fcol, line)
+                raise ctx.error(f"frame number {short_token(ftok)} is too large (limit 2**53)", lno, fcol, line)
             frame = int(fv)
             if frame <= prev:
                 where = f"line {prev_line}" if prev_line else "the previous record"
                 raise ctx.error(f"frame number {frame} does not increase: the previous record ({where}) has "
                                 f"frame {prev} (frame numbers must increase strictly, D6/D14.8)", lno, fcol, line)
             rest = toks[1:]
-            k = len(rest)
+            k -= 1
             single = False
             if k == info.n_std:
                 pass
@@ -225,7 +243,7 @@ def slow_chunk(ctx: Context, ml: list[str], mlno: list[int], vl: list[str], vlno
                 with np.errstate(over="ignore"):
                     v32 = np.float32(v)
                 if not np.isfinite(v32):
-                    raise ctx.error(f"{label} value {t!r} is outside the float32 range", lno, col, line)
+                    raise ctx.error(f"{label} value {short_token(t)!r} is outside the float32 range", lno, col, line)
                 r = C.range_message(fap_id, float(v32), ctx.range_check)
                 if r is not None:
                     sev, msg = r
@@ -251,6 +269,8 @@ def _merge_ranges(ctx: Context, ranges: C.RangeWarnings) -> None:
 
 # ---------------------------------------------------------------------------------------- fast path
 
+#: longest content line the vectorised path takes (a valid value line has at most 77 numbers)
+FAST_LINE = 1 << 16
 _MAX_SIMPLE = 16          # longest token (after its sign) converted without float(): 15 digits and a dot
 
 
@@ -364,6 +384,8 @@ def fast_block(ctx: Context, b: np.ndarray, lnos: np.ndarray) -> Chunk | None:
     ls = np.empty_like(nl)
     ls[0] = 0
     ls[1:] = nl[:-1] + 1
+    if int((nl - ls).max()) > FAST_LINE:        # a line no valid record has: the reference path, whose
+        return None                            # memory does not grow with the line's token count
     grouped = _mask_ids(ctx, b, ls[0::2], nl[0::2])
     if grouped is None:
         return None
@@ -371,6 +393,8 @@ def fast_block(ctx: Context, b: np.ndarray, lnos: np.ndarray) -> Chunk | None:
     vbytes = np.repeat(np.tile(np.array([False, True]), n), nl - ls + 1)
     vb = b[vbytes]
     starts, ends, counts, vfirst, vals, cplx = _tokenize(vb)
+    if starts.size and int((ends - starts).max()) > MAX_NUMBER_CHARS:
+        return None
     for k in np.flatnonzero(cplx):
         t = bytes(vb[starts[k]:ends[k]])
         if not t.isascii():

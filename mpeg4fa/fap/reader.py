@@ -13,9 +13,13 @@ compared with the records (warning).
 from __future__ import annotations
 
 import codecs
+import contextlib
 import io
+import itertools
 import math
 import os
+import re
+import tempfile
 from collections.abc import Iterator
 from decimal import Decimal, InvalidOperation
 from typing import IO
@@ -24,13 +28,16 @@ import numpy as np
 
 from ..errors import Diagnostic, LimitError, ParseError, UnsupportedError, ValidationError
 from . import checks as C
+from ..limits import FAP_RECORD_BYTES, MAX_NUMBER_CHARS, Limits, default_limits, short_token
 from ._records import NUM_RE, TOKEN_RE, Chunk, Context, parse_block
 from .stream import FapStream
 
 #: Records parsed per internal block by the bulk reader.
 _BLOCK = 8192
 _READ_SIZE = 1 << 18
-#: Longest line the streaming reader buffers (a valid record line is a few kB; comments may be longer).
+#: Bytes of content lines parsed together by the vectorised path (bounds its temporaries, about 30x).
+BLOCK_BYTES = 1 << 22
+#: Longest line the reader buffers (a valid record line is a few kB; comments may be longer).
 MAX_LINE = 1 << 24
 
 
@@ -109,43 +116,67 @@ def _options(lenient: bool, range_check: str, v20_divisor: float) -> None:
 
 # -------------------------------------------------------------------------------------------- header
 
+def _last_tokens(line: str) -> tuple[tuple[int, str], tuple[int, str]]:
+    """The last and second-to-last tokens of ``line`` (at least 2) as (1-based column, text), found from the
+    end without splitting the line."""
+    out = []
+    end = len(line.rstrip(" \t"))
+    for _ in range(2):
+        start = max(line.rfind(" ", 0, end), line.rfind("\t", 0, end)) + 1
+        out.append((start + 1, line[start:end]))
+        end = len(line[:start].rstrip(" \t"))
+    return out[0], out[1]
+
+
+_BLANKS = re.compile(r"[ \t]++")
+#: smallest frame rate read (D14.3 asks for > 0; below this, time = frame / fps overflows for large frame
+#: numbers and subnormal rates such as 1e-320 are refused, issue #29)
+MIN_FPS = 1e-6
+
+
 class Header:
     """The parsed header line (D14.3): version (canonical text), name, fps, number_of_frames."""
 
     def __init__(self, ctx: Context, line: str, lno: int, v20_divisor: float) -> None:
-        toks = [(m.start() + 1, m.group()) for m in TOKEN_RE.finditer(line)]
         self.line, self.lno = line, lno
-        if len(toks) < 4:
-            raise ctx.error(f"header has {len(toks)} token{'s' if len(toks) != 1 else ''}; expected at least 4: "
+        head = [(m.start() + 1, m.group()) for m in itertools.islice(TOKEN_RE.finditer(line), 4)]
+        if len(head) < 4:
+            raise ctx.error(f"header has {len(head)} token{'s' if len(head) != 1 else ''}; expected at least 4: "
                             f"version name frame_rate number_of_frames (D14.3)", lno,
                             len(line.rstrip(" \t")) + 1, line)
-        vcol, vtok = toks[0]
+        vcol, vtok = head[0]
         self.version = self._version(ctx, vtok, lno, vcol)
-        fcol, ftok = toks[-2]
-        fps = float(ftok) if NUM_RE.match(ftok) else math.nan
-        if not (math.isfinite(fps) and fps > 0):
-            raise ctx.error(f"frame_rate {ftok!r} is not a finite number > 0 (header field 3 from the end is "
+        (ncol, ntok), (fcol, ftok) = _last_tokens(line)
+        fps = float(ftok) if len(ftok) <= MAX_NUMBER_CHARS and NUM_RE.match(ftok) else math.nan
+        if not (math.isfinite(fps) and fps >= MIN_FPS):
+            why = "is not a finite number > 0" if not (math.isfinite(fps) and fps > 0) else \
+                f"is below {MIN_FPS:g} fps (frame times would overflow; subnormal rates are refused)"
+            raise ctx.error(f"frame_rate {short_token(ftok)!r} {why} (header field 3 from the end is "
                             f"frame_rate, D14.3)", lno, fcol, line)
-        ncol, ntok = toks[-1]
         if not ntok.isascii() or not ntok.isdigit():
-            raise ctx.error(f"number_of_frames {ntok!r} is not an integer >= 0 (D14.3)", lno, ncol, line)
+            raise ctx.error(f"number_of_frames {short_token(ntok)!r} is not an integer >= 0 (D14.3)", lno, ncol,
+                            line)
+        if len(ntok.lstrip("0")) > 16 or int(ntok) >= C.MAX_FRAME:   # no int() on a hostile digit run
+            raise ctx.error(f"number_of_frames {short_token(ntok)} is too large (limit 2**53, D14.3)", lno, ncol,
+                            line)
         self.fps, self.n_frames, self.count_col = fps, int(ntok), ncol
-        self.name = " ".join(t for _, t in toks[1:-2])
+        name = line[vcol - 1 + len(vtok):fcol - 1].strip(" \t")
+        self.name = _BLANKS.sub(" ", name)
         ctx.divisor = float(v20_divisor) if self.version == "2.0" else 1.0
 
     @staticmethod
     def _version(ctx: Context, tok: str, lno: int, col: int) -> str:
         try:
-            v = Decimal(tok) if NUM_RE.match(tok) else None
+            v = Decimal(tok) if len(tok) <= MAX_NUMBER_CHARS and NUM_RE.match(tok) else None
         except InvalidOperation:  # pragma: no cover - NUM_RE admits only valid decimals
             v = None
         for known in ("2.0", "2.1", "2.2"):
             if v == Decimal(known):
                 return known
         if v in (Decimal("3.1"), Decimal("3.2")):
-            raise BapFileError(f"version {tok} is an ASCII BAP file (body animation), not a FAP file; "
+            raise BapFileError(f"version {short_token(tok)} is an ASCII BAP file (body animation), not a FAP file; "
                                f"mpeg4fa reads FAP files only (D14.4)", ctx.source, lno, col)
-        ctx.warn(f"unknown version {tok!r}; read as 2.1 (D14.4)", lno, col)
+        ctx.warn(f"unknown version {short_token(tok)!r}; read as 2.1 (D14.4)", lno, col)
         return "2.1"
 
 
@@ -199,43 +230,47 @@ def _no_header(ctx: Context) -> ParseError:
 
 
 def parse_fap(text: str | bytes, source: str = "<string>", *, lenient: bool = False,
-              range_check: str = "default", v20_divisor: float = 1, _force_slow: bool = False) -> FapStream:
+              range_check: str = "default", v20_divisor: float = 1, limits: Limits | None = None,
+              _force_slow: bool = False) -> FapStream:
     """Parse .fap text (str, or bytes decoded per D14.1) into a :class:`FapStream`.
 
     ``lenient``: the recoverable cases of D14.10 become warnings (truncated last record dropped, extra value
     tokens ignored, a 69th mask token other than 0 ignored).  ``range_check``: D10 (``"default"``,
     ``"strict"``, ``"lenient"``).  ``v20_divisor``: divide the low-level values of version-2.0 files (D14;
-    20 reproduces VREng).  Errors: :class:`ParseError` with ``source:line:col``; version 3.x:
-    :class:`BapFileError` (an :class:`UnsupportedError`).  Warnings are in ``stream.warnings``.
+    20 reproduces VREng).  ``limits``: :class:`~mpeg4fa.limits.Limits` (default: the process default); the
+    records must fit ``limits.memory_budget`` and no line may be longer than :data:`MAX_LINE` bytes
+    (:class:`~mpeg4fa.errors.LimitError`).  Errors: :class:`ParseError` with ``source:line:col``; version
+    3.x: :class:`BapFileError` (an :class:`UnsupportedError`).  Warnings are in ``stream.warnings``.
     """
     _options(lenient, range_check, v20_divisor)
     if isinstance(text, (bytes, bytearray, memoryview)):
-        data, codec = _prepare(bytes(text))
+        data = bytes(text)
+        codec = _prepare(data)[1]
     else:
-        if text.startswith("\ufeff"):
-            text = text[1:]
         data, codec = text.encode("utf-8", "surrogatepass"), "utf-8"
     ctx = Context(source, lenient=lenient, range_check=range_check, force_slow=_force_slow)
-    b, ends, lnos = _content_lines(_normalize(data))
-    if not lnos.size:
-        raise _no_header(ctx)
-    header = Header(ctx, _line(b, 0, ends, codec), int(lnos[0]), v20_divisor)
-    n = (lnos.size - 1) // 2                         # complete records
+    return _read_all(io.BytesIO(data), codec, ctx, v20_divisor, limits or default_limits())
+
+
+def _read_all(f: IO[bytes], codec: str, ctx: Context, v20_divisor: float, limits: Limits) -> FapStream:
+    """The whole stream from a binary file read in pieces: memory is the records (checked against the
+    budget as they come) plus O(piece) for the text."""
+    rd = _Reading(f, codec, ctx, v20_divisor, _BLOCK)
     chunks = []
-    for a in range(0, n, _BLOCK):
-        lo, hi = 1 + 2 * a, 1 + 2 * min(a + _BLOCK, n)
-        chunks.append(parse_block(ctx, b[ends[lo - 1]:ends[hi - 1]], lnos[lo:hi], codec))
-    if (lnos.size - 1) % 2:           # checked after the complete records: errors come in file order
-        _truncated(ctx, _line(b, lnos.size - 1, ends, codec), int(lnos[-1]), n)
-    s = _stream(header, chunks or [Chunk.empty(0)], ctx)
-    s.warnings = _finish_warnings(ctx, header, s.n_frames)
+    n = 0
+    for c in rd.chunks():
+        chunks.append(c)
+        n += c.frames.size
+        if n * FAP_RECORD_BYTES > limits.memory_budget:
+            line = int(c.lines[-1])
+            raise LimitError(f"the stream has more than {n} records; they need about {n * FAP_RECORD_BYTES} "
+                             f"bytes, more than the memory budget of {limits.memory_budget} bytes "
+                             f"(Limits.memory_budget, MPEG4FA_MEMORY_BUDGET; iter_fap reads it in chunks)",
+                             source=ctx.source, line=line, col=1)
+    assert rd.header is not None
+    s = _stream(rd.header, chunks or [Chunk.empty(0)], ctx)
+    s.warnings = _finish_warnings(ctx, rd.header, s.n_frames)
     return s
-
-
-def _line(b: np.ndarray, i: int, ends: np.ndarray, codec: str) -> str:
-    """Content line ``i`` as text (without its LF)."""
-    start = int(ends[i - 1]) if i else 0
-    return bytes(b[start:int(ends[i]) - 1]).decode(codec, _ERRORS.get(codec, "strict"))
 
 
 def _source_of(obj) -> str:
@@ -245,30 +280,73 @@ def _source_of(obj) -> str:
 
 
 def read_fap(path_or_file: str | os.PathLike | IO, *, lenient: bool = False, range_check: str = "default",
-             v20_divisor: float = 1) -> FapStream:
-    """Read a .fap file (path, or a binary/text file object) into a :class:`FapStream`; see
-    :func:`parse_fap` for the options, errors and warnings.  A file that cannot be opened raises
+             v20_divisor: float = 1, limits: Limits | None = None) -> FapStream:
+    """Read a .fap file (path, or a binary/text file object; pipes and other unseekable inputs too) into a
+    :class:`FapStream`; see :func:`parse_fap` for the options, errors and warnings.  The file is read in
+    pieces (memory: the records, within ``limits.memory_budget``).  A file that cannot be opened raises
     :class:`ParseError` naming it."""
+    _options(lenient, range_check, v20_divisor)
     source = _source_of(path_or_file)
-    if isinstance(path_or_file, (str, os.PathLike)):
-        try:
-            with open(path_or_file, "rb") as f:
-                data: str | bytes = f.read()
-        except OSError as exc:
-            raise ParseError(f"cannot read: {exc.strerror or exc}", source=source) from None
-    else:
-        data = path_or_file.read()
-    return parse_fap(data, source, lenient=lenient, range_check=range_check, v20_divisor=v20_divisor)
+    with _binary_input(path_or_file, source) as (f, codec):
+        ctx = Context(source, lenient=lenient, range_check=range_check)
+        return _read_all(f, codec, ctx, v20_divisor, limits or default_limits())
 
 
 # --------------------------------------------------------------------------------------- streaming
 
-def _detect_codec(f: IO[bytes]) -> str:
-    """D14.1 for a file read in pieces: one pass with an incremental UTF-8 decoder (O(1) memory)."""
+def _read(f: IO, n: int, source: str):
+    try:
+        return f.read(n)
+    except OSError as exc:
+        raise ParseError(f"cannot read: {exc.strerror or exc}", source=source) from None
+
+
+def _seekable(f: IO) -> bool:
+    try:
+        return bool(f.seekable())
+    except (AttributeError, OSError, ValueError):
+        return False
+
+
+@contextlib.contextmanager
+def _binary_input(obj: str | os.PathLike | IO, source: str) -> Iterator[tuple[IO[bytes], str]]:
+    """(seekable binary file at the start of the data, codec per D14.1) for a path or a file object.
+
+    Pipes, sockets and other unseekable inputs (``mpeg4fa decode <(cat x.fap)``) and text-mode file objects
+    are first copied to an anonymous temporary file, piece by piece (O(piece) memory); the codec needs one
+    pass over the data (D14.1) before the records are read."""
+    with contextlib.ExitStack() as stack:
+        if isinstance(obj, (str, os.PathLike)):
+            try:
+                f = stack.enter_context(open(obj, "rb"))
+            except OSError as exc:
+                raise ParseError(f"cannot read: {exc.strerror or exc}", source=source) from None
+        else:
+            f = obj
+        text = isinstance(f, io.TextIOBase)
+        if text or not _seekable(f):
+            spool = stack.enter_context(tempfile.TemporaryFile())
+            while True:
+                block = _read(f, _READ_SIZE, source)
+                if not block:
+                    break
+                if isinstance(block, str):
+                    text = True
+                    block = block.encode("utf-8", "surrogatepass")
+                spool.write(block)
+            spool.seek(0)
+            f = spool
+        yield f, "utf-8" if text else _detect_codec(f, source)
+
+
+def _detect_codec(f: IO[bytes], source: str = "<file>") -> str:
+    """D14.1 for a file read in pieces: one pass with an incremental UTF-8 decoder (O(1) memory); the file
+    is put back where it was."""
+    start = f.tell()
     dec = codecs.getincrementaldecoder("utf-8")()
     try:
         while True:
-            block = f.read(_READ_SIZE)
+            block = _read(f, _READ_SIZE, source)
             if not block:
                 dec.decode(b"", final=True)
                 break
@@ -277,7 +355,7 @@ def _detect_codec(f: IO[bytes]) -> str:
     except UnicodeDecodeError:
         return "latin-1"
     finally:
-        f.seek(0)
+        f.seek(start)
     return "utf-8"
 
 
@@ -288,7 +366,7 @@ def _pieces(f: IO[bytes], source: str) -> Iterator[tuple[np.ndarray, np.ndarray,
     rest = b""
     first = True
     while True:
-        block = f.read(_READ_SIZE)
+        block = _read(f, _READ_SIZE, source)
         eof = not block
         data = rest + block
         if first and data.startswith(codecs.BOM_UTF8):
@@ -304,10 +382,10 @@ def _pieces(f: IO[bytes], source: str) -> Iterator[tuple[np.ndarray, np.ndarray,
         else:
             cut = data.rfind(b"\n") + 1
             data, rest = data[:cut], data[cut:] + hold
-            if len(rest) > MAX_LINE:
-                at = lno + data.count(b"\n") + 1
-                raise LimitError(f"line {at} is longer than {MAX_LINE} bytes (no line end found)",
-                                 source=source, line=at, col=1)
+        if len(rest) > MAX_LINE:
+            at = lno + data.count(b"\n") + 1
+            raise LimitError(f"line {at} is longer than {MAX_LINE} bytes (MAX_LINE; no .fap line needs that)",
+                             source=source, line=at, col=1)
         if data:
             b, ends, lnos = _content_lines(data, lno)
             lno += data.count(b"\n")
@@ -317,37 +395,25 @@ def _pieces(f: IO[bytes], source: str) -> Iterator[tuple[np.ndarray, np.ndarray,
             return
 
 
-def iter_fap(path: str | os.PathLike | IO[bytes], chunk: int = 4096, *, lenient: bool = False,
-             range_check: str = "default", v20_divisor: float = 1) -> Iterator[FapStream]:
-    """Read a .fap file as FapStream chunks of at most ``chunk`` records, in O(chunk) memory.
+class _Reading:
+    """One pass over a .fap file: the header, then the records in chunks of at most ``chunk`` records
+    (each parsed in blocks of at most :data:`BLOCK_BYTES` bytes, so the vectorised path's temporaries stay
+    small whatever the lines hold)."""
 
-    Every chunk carries the header fields; frame numbers, record lines and checks continue across chunks
-    (a frame number that does not increase across a chunk boundary is an error like any other).  Each
-    chunk's ``warnings`` hold the diagnostics found in it; the header-count warning (D14.5) comes with the
-    last chunk.  A file without records yields one empty chunk.  ``path`` may be a seekable binary file.
-    """
-    _options(lenient, range_check, v20_divisor)
-    if not isinstance(chunk, int) or chunk < 1:
-        raise ValidationError(f"chunk must be an integer >= 1, not {chunk!r}")
-    source = _source_of(path)
-    own = isinstance(path, (str, os.PathLike))
-    try:
-        f = open(path, "rb") if own else path  # type: ignore[arg-type]
-    except OSError as exc:
-        raise ParseError(f"cannot read: {exc.strerror or exc}", source=source) from None
-    try:
-        if isinstance(f, io.TextIOBase):
-            yield parse_fap(f.read(), source, lenient=lenient, range_check=range_check, v20_divisor=v20_divisor)
-            return
-        codec = _detect_codec(f)
-        ctx = Context(source, lenient=lenient, range_check=range_check)
-        header: Header | None = None
+    def __init__(self, f: IO[bytes], codec: str, ctx: Context, v20_divisor: float, chunk: int) -> None:
+        self.f, self.codec, self.ctx, self.v20_divisor, self.chunk = f, codec, ctx, v20_divisor, chunk
+        self.header: Header | None = None
+        self.n_records = 0
+
+    def _text(self, raw: bytes) -> str:
+        return raw.decode(self.codec, _ERRORS.get(self.codec, "strict"))
+
+    def chunks(self) -> Iterator[Chunk]:
+        ctx, chunk = self.ctx, self.chunk
         buf = bytearray()
         ends = np.zeros(0, np.int64)
         lnos = np.zeros(0, np.int64)
-        n_records = 0
-        pending: FapStream | None = None
-        pieces = _pieces(f, source)
+        pieces = _pieces(self.f, ctx.source)
         eof = False
         while not eof:
             piece = next(pieces, None)
@@ -358,37 +424,70 @@ def iter_fap(path: str | os.PathLike | IO[bytes], chunk: int = 4096, *, lenient:
                 ends = np.concatenate((ends, pe + len(buf)))
                 lnos = np.concatenate((lnos, pl))
                 buf += pb.tobytes()
-            if header is None:
+            if self.header is None:
                 if not lnos.size:
                     if eof:
                         raise _no_header(ctx)
                     continue
-                header = Header(ctx, bytes(buf[:ends[0] - 1]).decode(codec, _ERRORS.get(codec, "strict")),
-                                int(lnos[0]), v20_divisor)
+                self.header = Header(ctx, self._text(bytes(buf[:ends[0] - 1])), int(lnos[0]), self.v20_divisor)
                 del buf[:ends[0]]
                 ends, lnos = ends[1:] - ends[0], lnos[1:]
             while lnos.size >= 2 * chunk or (eof and lnos.size >= 2):
                 k = min(2 * chunk, lnos.size - lnos.size % 2)
                 cut = int(ends[k - 1])
-                block = np.frombuffer(bytes(buf[:cut]), np.uint8)
-                c = parse_block(ctx, block, lnos[:k], codec)
+                c = self._parse(np.frombuffer(bytes(buf[:cut]), np.uint8), ends[:k], lnos[:k])
                 del buf[:cut]
                 ends, lnos = ends[k:] - cut, lnos[k:]
-                n_records += c.frames.size
-                st = _stream(header, [c], ctx)
-                st.warnings = _chunk_warnings(ctx)
-                if pending is not None:
-                    yield pending
-                pending = st
+                self.n_records += c.frames.size
+                yield c
         if lnos.size:                              # a mask line without its value line
-            _truncated(ctx, bytes(buf[:ends[0] - 1]).decode(codec, _ERRORS.get(codec, "strict")),
-                       int(lnos[0]), n_records)
+            _truncated(ctx, self._text(bytes(buf[:ends[0] - 1])), int(lnos[0]), self.n_records)
+
+    def _parse(self, block: np.ndarray, ends: np.ndarray, lnos: np.ndarray) -> Chunk:
+        rec_end = ends[1::2]
+        parts = []
+        r, n, at = 0, rec_end.size, 0
+        while r < n:
+            hi = max(r + 1, int(np.searchsorted(rec_end, at + BLOCK_BYTES, side="right")))
+            end = int(rec_end[hi - 1])
+            parts.append(parse_block(self.ctx, block[at:end], lnos[2 * r:2 * hi], self.codec))
+            r, at = hi, end
+        if len(parts) == 1:
+            return parts[0]
+        return Chunk(*(np.concatenate([getattr(k, f) for k in parts]) for f in
+                       ("frames", "mask", "values", "viseme", "expression", "lines")))
+
+
+def iter_fap(path: str | os.PathLike | IO[bytes], chunk: int = 4096, *, lenient: bool = False,
+             range_check: str = "default", v20_divisor: float = 1) -> Iterator[FapStream]:
+    """Read a .fap file as FapStream chunks of at most ``chunk`` records, in O(chunk) memory.
+
+    Every chunk carries the header fields; frame numbers, record lines and checks continue across chunks
+    (a frame number that does not increase across a chunk boundary is an error like any other).  Each
+    chunk's ``warnings`` hold the diagnostics found in it; the header-count warning (D14.5) comes with the
+    last chunk.  A file without records yields one empty chunk.  ``path`` may be a path or a binary or text
+    file object, seekable or not (a pipe is first copied to a temporary file: D14.1 needs a pass over the
+    bytes before the first record can be decoded).
+    """
+    _options(lenient, range_check, v20_divisor)
+    if not isinstance(chunk, int) or chunk < 1:
+        raise ValidationError(f"chunk must be an integer >= 1, not {chunk!r}")
+    source = _source_of(path)
+    with _binary_input(path, source) as (f, codec):
+        ctx = Context(source, lenient=lenient, range_check=range_check)
+        rd = _Reading(f, codec, ctx, v20_divisor, chunk)
+        pending: FapStream | None = None
+        for c in rd.chunks():
+            assert rd.header is not None
+            st = _stream(rd.header, [c], ctx)
+            st.warnings = _chunk_warnings(ctx)
+            if pending is not None:
+                yield pending
+            pending = st
+        header = rd.header
         assert header is not None
         if pending is None:
             pending = _stream(header, [Chunk.empty(0)], ctx)
-        pending.warnings = pending.warnings + _chunk_warnings(ctx) + _count_warning(ctx, header, n_records)
+        pending.warnings = pending.warnings + _chunk_warnings(ctx) + _count_warning(ctx, header, rd.n_records)
         pending.warnings.sort(key=lambda d: (d.line or 0, d.col or 0))
         yield pending
-    finally:
-        if own:
-            f.close()

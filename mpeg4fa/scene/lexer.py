@@ -13,19 +13,21 @@ import warnings
 
 import numpy as np
 
-from ..errors import ParseError
+from ..errors import LimitError, ParseError
+from ..limits import MAX_NUMBER_CHARS
 from .nodes import SourcePos
 
 #: whitespace, commas and ``#`` comments (to end of line)
-WS = re.compile(r"(?:[\s,]+|#[^\n]*)*")
+WS = re.compile(r"(?:[\s,]++|#[^\n]*+)*+")
 #: a word: identifier, keyword, number or ``node.field``; VRML97 Id characters plus . + - for numbers
 WORD = re.compile(r"[^\x00-\x20\"#',\[\\\]{}\x7f]+")
 #: a double-quoted string with backslash escapes of " and \
-STRING = re.compile(r'"((?:[^"\\]|\\.)*)"', re.S)
+STRING = re.compile(r'"((?:[^"\\]++|\\.)*+)"', re.S)
 #: a VRML97 identifier (first character not a digit, + - or .)
-IDENT = re.compile(r"[^\x00-\x20\"#',.\[\\\]{}\x7f0-9+\-][^\x00-\x20\"#',.\[\\\]{}\x7f]*")
-FLOAT = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
-INT = re.compile(r"[+-]?(?:0[xX][0-9a-fA-F]+|\d+)")
+IDENT = re.compile(r"[^\x00-\x20\"#',.\[\\\]{}\x7f0-9+\-][^\x00-\x20\"#',.\[\\\]{}\x7f]*+")
+#: numbers: possessive quantifiers, so a long digit run that then fails costs linear time (issue #29)
+FLOAT = re.compile(r"[+-]?(?:\d++(?:\.\d*+)?|\.\d++)(?:[eE][+-]?\d++)?")
+INT = re.compile(r"[+-]?(?:0[xX][0-9a-fA-F]++|\d++)")
 NONFINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.I)
 _UNESCAPE = re.compile(r"\\(.)", re.S)
 
@@ -191,7 +193,14 @@ class Lexer:
         return unescape(m.group(1)), p
 
     # -- numbers ----------------------------------------------------------------------------------------------
+    def long_token(self, tok: str, p: int, what: str) -> LimitError:
+        """The error for a token too long to be a number (:data:`~mpeg4fa.limits.MAX_NUMBER_CHARS`)."""
+        return self.error(f"token {short(tok)!r} has {len(tok)} characters where a number is expected "
+                          f"({what}); numbers are limited to {MAX_NUMBER_CHARS} characters", p, LimitError)
+
     def float_token(self, tok: str, p: int, what: str, alt: str = "") -> float:
+        if len(tok) > MAX_NUMBER_CHARS:
+            raise self.long_token(tok, p, what)
         if FLOAT.fullmatch(tok):
             v = float(tok)
             if not math.isfinite(v):
@@ -204,12 +213,14 @@ class Lexer:
         raise self.error(f"bad number {short(tok)!r}: expected a float ({what})", p)
 
     def int_token(self, tok: str, p: int, what: str, alt: str = "") -> int:
-        if INT.fullmatch(tok):
+        if INT.fullmatch(tok):                         # linear (possessive); long ones fail the range below
             # more than 12 characters cannot be a 32-bit integer (and int() refuses > 4300 digits)
             v = None if len(tok.lstrip("+-0")) > 12 else int(tok, 16) if "x" in tok or "X" in tok else int(tok)
             if v is None or not INT32_MIN <= v <= INT32_MAX:
                 raise self.error(f"integer {short(tok)} is outside the 32-bit range ({what})", p)
             return v
+        if len(tok) > MAX_NUMBER_CHARS:
+            raise self.long_token(tok, p, what)
         if IDENT.fullmatch(tok) and not NONFINITE.fullmatch(tok):
             raise self.error(f"expected an integer{alt} ({what}), found {short(tok)!r}", p)
         raise self.error(f"bad number {short(tok)!r}: expected an integer ({what})", p)
@@ -271,6 +282,8 @@ def _fast_convert(body: str, is_int: bool) -> np.ndarray | None:
         body = body.replace(",", " ")
     if not body.strip():
         return np.zeros(0, dtype=np.int64 if is_int else np.float64)
+    if len(body) > MAX_NUMBER_CHARS and _LONG_TOKEN.search(body):
+        return None                      # the slow path refuses the over-long token at its position
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error")
@@ -289,5 +302,7 @@ def _fast_convert(body: str, is_int: bool) -> np.ndarray | None:
     return arr
 
 
+#: a token longer than MAX_NUMBER_CHARS (the look-behind anchors it at a token start: linear time)
+_LONG_TOKEN = re.compile(r"(?<![^\s,])[^\s,]{%d}" % (MAX_NUMBER_CHARS + 1))
 _LONE_SIGN_INT = re.compile(r"[+-](?!\d)")
 _LONE_SIGN_FLOAT = re.compile(r"[+-](?![\d.])")

@@ -26,33 +26,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import Diagnostic, LimitError, ParseError, UnsupportedError, ValidationError
+from ..limits import Limits  # noqa: F401  (re-exported: mpeg4fa.scene.Limits)
 from . import nodespec
 from .lexer import WORD, Lexer, describe, short
 from .nodes import Node, Route, Scene, SFImage, SourcePos
 from .nodespec import ARITY, FACE_NDTS, FIELD_ALIASES, FIELD_TYPES, FieldSpec
-
-
-@dataclass(frozen=True)
-class Limits:
-    """Safety limits of the scene reader (all enforced with a positioned :class:`LimitError`).
-
-    ``max_depth``: node nesting depth; ``max_bytes``: input size in bytes (characters for ``parse``; also
-    the decompressed size of ``.gz``); ``max_nodes``: nodes created (DEF'd or anonymous; a USE creates none);
-    ``max_expanded_nodes``: nodes of the scene with every USE and PROTO instance expanded (instancing bombs);
-    ``max_values``: numbers in one MF field.
-    """
-
-    max_depth: int = 200
-    max_bytes: int = 512 * 1024 * 1024
-    max_nodes: int = 2_000_000
-    max_expanded_nodes: int = 5_000_000
-    max_values: int = 200_000_000
-
-    def __post_init__(self) -> None:
-        for name in ("max_depth", "max_bytes", "max_nodes", "max_expanded_nodes", "max_values"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
-                raise ValidationError(f"Limits.{name} must be a positive integer, not {v!r}")
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..errors import LimitError, ParseError, UnsupportedError
 from .nodes import Scene
+from ..limits import default_limits
 from .parser import Limits, Parser
 
 FORMATS = ("auto", "vrml", "bt")
@@ -31,7 +32,7 @@ def parse(text: str | bytes, source: str = "<string>", *, format: str = "auto", 
         text = decode_bytes(bytes(text), source)
     elif not isinstance(text, str):
         raise TypeError(f"parse() takes str or bytes, not {type(text).__name__}")
-    return Parser(text, source, format, limits or Limits(), strict_bifs).parse()
+    return Parser(text, source, format, limits or default_limits(), strict_bifs).parse()
 
 
 _GZIP_MAGIC = b"\x1f\x8b"
@@ -105,7 +106,7 @@ def load(path: str | os.PathLike, *, format: str = "auto", limits: Limits | None
     Bytes are decoded as UTF-8 (invalid → ParseError with the byte offset); the file-size limit is checked
     before the whole file is read (and on the decompressed size).  Other arguments as :func:`parse`.
     """
-    limits = limits or Limits()
+    limits = limits or default_limits()
     if format not in FORMATS:
         raise UnsupportedError(f"unknown scene format {format!r} (expected one of {', '.join(FORMATS)})")
     source = str(path)
