@@ -69,7 +69,8 @@ def test_float32_shortest_text_reads_back(x):
     s = format_float32(x)
     assert np.float32(float(s)) == np.float32(x)
     if float(x).is_integer() and abs(x) < 2 ** 63:
-        assert s == str(int(x))                  # D14.11: integral values as integers
+        # D14.11: integral values as integers; -0 keeps its sign (issue #29: -0 round-trips)
+        assert s == ("-0" if x == 0 and np.signbit(x) else str(int(x)))
         return
     # shortest: no other text of the shortest float32 digits is shorter (positional or exponent form)
     alt = [repr(float(np.float32(x))), str(np.float32(x))]

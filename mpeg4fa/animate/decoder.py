@@ -167,6 +167,11 @@ def _resolve_stream(model: FaceModel, stream: FapStream | None, opts: dict[str, 
     return stream, diags
 
 
+def _lines(stream: FapStream, a: int, b: int) -> np.ndarray | None:
+    rl = getattr(stream, "record_lines", None)
+    return None if rl is None or len(rl) < b else np.asarray(rl[a:b])
+
+
 def decode_iter(model: FaceModel, stream: FapStream | Iterable[FapStream] | None = None, *,
                 chunk: int = DEFAULT_CHUNK, exact: bool = True, **options: Any) -> Iterator[Animation]:
     """Decode in chunks of ``chunk`` frames; yields :class:`Animation` chunks (memory independent of the
@@ -197,7 +202,8 @@ def decode_iter(model: FaceModel, stream: FapStream | Iterable[FapStream] | None
         stop = min(total, start + chunk)
         chunk_diags = diags if first else []
         anim = plan.run(amp[start:stop], stream.frame_numbers[start:stop], times[start:stop], stream.fps,
-                        chunk_diags, exact=exact, backend=opts["backend"])
+                        chunk_diags, exact=exact, backend=opts["backend"], source=stream.source,
+                        record_lines=_lines(stream, start, stop))
         anim.meta = dict(meta, chunk_start=start)
         yield anim
         first = False
@@ -259,7 +265,8 @@ def _decode_pieces(model: FaceModel, pieces: Iterable[FapStream], chunk: int, ex
         for a in range(0, max(t, 1), chunk):
             b = min(t, a + chunk)
             anim = plan.run(amp[a:b], piece.frame_numbers[a:b], times[a:b], piece.fps, diags if a == 0 else [],
-                            exact=exact, backend=opts["backend"])
+                            exact=exact, backend=opts["backend"], source=piece.source,
+                            record_lines=_lines(piece, a, b))
             anim.meta = dict(meta, chunk_start=start + a)
             yield anim
         start += t

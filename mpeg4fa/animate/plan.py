@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from .. import spec
-from ..errors import Diagnostic
+from ..errors import Diagnostic, LimitError, ValidationError
+from ..limits import FRAME_POINT_BYTES, default_limits
 from ..model import tables as _tab
 from ..model._geometry import axis_angle_to_quat, quat_mul, trs_affine
 from ..model.facemodel import FaceModel
@@ -40,6 +41,20 @@ def _unit_for(model: FaceModel, fap_id: int, use_fapu: bool, missing: dict[int, 
         missing[fap_id] = model.fapu_errors[name]
         return 0.0
     return model.fapu[name] / 1024.0
+
+
+def _deltas32(model: FaceModel, ct: _tab.CoordTargets, j: int, scale: float) -> np.ndarray:
+    """Target ``j``'s deltas D × s_f as float32 (K, 3); a product beyond the float32 range is a positioned
+    ValidationError (D10: no non-finite number; the library stays quiet: no overflow warning, issue #29)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        d = (ct.disp[j] * scale).astype(np.float32)
+    if not np.isfinite(d).all():
+        node = model.tables[int(ct.table[j])].node
+        pos = node.where("faceDefMesh")
+        raise ValidationError(f"{ct.names[j]}: displacements × the FAP unit ({scale:g}) are beyond the float32 "
+                              f"range of the decoded points (D10)", pos.source if pos else model.source,
+                              pos.line if pos else None, pos.col if pos else None)
+    return d
 
 
 class _CoordPlan:
@@ -71,7 +86,7 @@ class _CoordPlan:
             MorphTarget(name=ct.names[j], fap_id=int(ct.fap_id[j]), select=int(ct.select[j]),
                         interval=int(ct.interval[j]), lo=float(ct.lo[j]), hi=float(ct.hi[j]),
                         indices=np.asarray(ct.indices[j], np.int64),
-                        deltas=(ct.disp[j] * self.scale[j]).astype(np.float32))
+                        deltas=_deltas32(model, ct, j, self.scale[j]))
             for j in range(n_t)]
         self._clip0 = np.clip(0.0, self.lo, self.hi) if n_t else np.zeros(0)
         self._two = np.nonzero(self.ch1 != _NO_CH)[0]    # targets driven by two channels (FAP 1/2, D5)
@@ -117,7 +132,17 @@ class _Plan:
                                for m, d in zip(model.meshes, self.inst)]
 
     def deform(self, amp: np.ndarray) -> list[np.ndarray]:
-        """One frame: amp (1, N_CHANNELS + 1) → per mesh instance (N, 3) float32 Face-frame points."""
+        """One frame: amp (1, N_CHANNELS + 1) → per mesh instance (N, 3) float32 Face-frame points (quiet:
+        points beyond the float32 range are a ValidationError, issue #29)."""
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+            out = self._deform_frame(amp)
+            bad = [m.name for m, p in zip(self.model.meshes, out) if not np.isfinite(p.sum(dtype=np.float64))]
+        if bad:
+            raise ValidationError(f"the points of mesh {bad[0]} leave the float32 range (the FAP values are too "
+                                  f"large for this model's tables; D10: no non-finite number)", self.model.source)
+        return out
+
+    def _deform_frame(self, amp: np.ndarray) -> list[np.ndarray]:
         model = self.model
         if self._deform is None:
             self._deform = [_DeformCoord(cp, model.targets[c]) for c, cp in enumerate(self.coords)]
@@ -243,11 +268,36 @@ class _Plan:
                 else:
                     np.matmul(w[:, tj], dense, out=view)
 
+    def check_output(self, t: int, exact: bool) -> None:
+        """Refuse (LimitError, before allocating) a chunk of ``t`` frames whose points (T × N × 12 bytes per
+        mesh instance) and weights (T × targets × 8 bytes, twice) exceed the memory budget (issue #29)."""
+        points = sum(self.coords[m.coord].neutral.shape[0] for m in self.model.meshes)
+        targets = sum(cp.n_t for cp in self.coords)
+        need = t * (points * FRAME_POINT_BYTES + targets * 16)
+        limits = self.model.options.get("limits") or default_limits()
+        if need > limits.memory_budget:
+            raise LimitError(f"decoding {t} frames of {points} points ({len(self.model.meshes)} mesh instances) and "
+                             f"{targets} morph targets needs about {need} bytes, more than the memory budget of "
+                             f"{limits.memory_budget} bytes (Limits.memory_budget, MPEG4FA_MEMORY_BUDGET; decode "
+                             f"to .npz streams in chunks)", source=self.model.source)
+
     # ---------------------------------------------------------------- one chunk
     def run(self, amp: np.ndarray, frame_numbers: np.ndarray, times: np.ndarray, fps: float,
-            diags: list[Diagnostic], exact: bool = True, backend: str = "auto") -> Animation:
+            diags: list[Diagnostic], exact: bool = True, backend: str = "auto", source: str | None = None,
+            record_lines: np.ndarray | None = None) -> Animation:
         """Decode one chunk of channel amplitudes amp (T, N_CHANNELS + 1).  ``backend``: "kernel" (the compiled
-        kernel, :mod:`mpeg4fa.animate.kernel`), "numpy" (float32 GEMMs) or "auto" (the kernel when built)."""
+        kernel, :mod:`mpeg4fa.animate.kernel`), "numpy" (float32 GEMMs) or "auto" (the kernel when built).
+
+        Quiet (issue #29): points or transform fields that leave the float32/float64 range for extreme
+        values are a ValidationError at the frame's record (``source``, ``record_lines``), never a warning."""
+        self.check_output(amp.shape[0], exact)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+            anim = self._run(amp, frame_numbers, times, fps, diags, exact, backend)
+            _check_finite(anim, source or self.model.source, record_lines)
+        return anim
+
+    def _run(self, amp: np.ndarray, frame_numbers: np.ndarray, times: np.ndarray, fps: float,
+             diags: list[Diagnostic], exact: bool, backend: str) -> Animation:
         from . import kernel as _kernel
 
         use_kernel = _kernel.resolve(backend) == "kernel"
@@ -309,6 +359,31 @@ class _Plan:
         return Animation(frame_numbers=np.asarray(frame_numbers, np.int64), times=np.asarray(times, np.float64),
                          fps=float(fps), meshes=meshes, coords=coords, transforms=tracks, warnings=diags,
                          feature_points=fp)
+
+
+def _check_finite(anim: Animation, source: str, record_lines: np.ndarray | None) -> None:
+    """Raise ValidationError at the first frame whose points or transform fields are not finite."""
+    bad_frame, what = None, ""
+    for m in anim.meshes:
+        if not np.isfinite(m.points.sum(dtype=np.float64)):        # one pass, no temporary
+            rows = np.flatnonzero(~np.isfinite(m.points.reshape(m.points.shape[0], -1)).all(axis=1))
+            if rows.size and (bad_frame is None or rows[0] < bad_frame):
+                bad_frame, what = int(rows[0]), f"the points of mesh {m.name}"
+    for tr in anim.transforms:
+        for name in ("translation", "rotation", "scale"):
+            v = np.asarray(getattr(tr, name))
+            if v.ndim and not np.isfinite(v).all():
+                rows = np.flatnonzero(~np.isfinite(v.reshape(v.shape[0], -1)).all(axis=1)) if v.ndim > 1 else [0]
+                if len(rows) and (bad_frame is None or rows[0] < bad_frame):
+                    bad_frame, what = int(rows[0]), f"the {name} of Transform {tr.name}"
+    if bad_frame is None:
+        return
+    frame = int(anim.frame_numbers[bad_frame]) if anim.frame_numbers.size > bad_frame else bad_frame
+    line = int(record_lines[bad_frame]) if record_lines is not None and len(record_lines) > bad_frame else 0
+    line = line or None                                   # 0: a stream made in code
+    raise ValidationError(f"frame {frame}: {what} leave the float32 range (the FAP values are too large for "
+                          f"this model's tables; D10: no non-finite number)", source, line,
+                          1 if line is not None else None)
 
 
 def _lazy_lengths(cp: _CoordPlan, amp: np.ndarray, t: int):

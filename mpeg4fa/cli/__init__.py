@@ -113,6 +113,10 @@ def main(argv: list[str] | None = None) -> int:
     except Mpeg4faError as exc:
         report_error(exc)
         return 2
+    except MemoryError:  # a last resort: the readers refuse what exceeds Limits.memory_budget first (#29)
+        click.echo("error: out of memory: the input needs more memory than is available (lower "
+                   "MPEG4FA_MEMORY_BUDGET to have it refused early with the numbers)", err=True)
+        return 2
     except BrokenPipeError:  # pragma: no cover
         return 0
     return int(rv or 0)

@@ -21,6 +21,8 @@ from .stream import FapStream
 def format_float32(v: float) -> str:
     """Shortest decimal text that the reader turns back into the float32 ``v`` (float() then float32)."""
     f = np.float32(v)
+    if f == 0 and np.signbit(f):
+        return "-0"                     # preserved: the reader gives -0.0 back (issue #29)
     if f == np.floor(f) and abs(float(f)) < 2.0 ** 63:
         return str(int(f))
     # numpy's Dragon4 with unique=True gives the shortest digits that identify the float32; write them
@@ -52,7 +54,7 @@ def _format_block(vals: np.ndarray) -> list[str]:
         return [""] * vals.shape[0]
     v = vals.astype(np.float64)
     integral = (v == np.floor(v)) & (np.abs(v) < 2.0 ** 53)
-    if integral.all():
+    if integral.all() and not np.signbit(v[v == 0]).any():     # -0 goes the per-value way ("-0")
         iv = v.astype(np.int64).tolist()
         return [" ".join(map(str, row)) for row in iv]
     cache: dict[float, str] = {}

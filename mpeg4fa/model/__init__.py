@@ -31,10 +31,13 @@ def default_model_path() -> Path:
 
 def load_model(path: str | Path | None = None, *, face: str | None = None,
                fapu: Mapping[str, float] | None = None, displacement_order: str = "vertex",
-               fit: str = "ignore", scene_format: str = "auto", strict_bifs: bool = False) -> FaceModel:
-    """Load a scene file (VRML97 / BT, D9) and build its :class:`FaceModel`; ``None`` = the default model."""
+               fit: str = "ignore", scene_format: str = "auto", strict_bifs: bool = False,
+               limits=None) -> FaceModel:
+    """Load a scene file (VRML97 / BT, D9) and build its :class:`FaceModel`; ``None`` = the default model.
+    ``limits``: :class:`mpeg4fa.limits.Limits` for the scene reader and the model (default: the process's)."""
     from .. import scene as _scene
 
     p = default_model_path() if path is None else Path(path)
-    sc = _scene.load(p, format=scene_format, strict_bifs=strict_bifs)
-    return FaceModel.from_scene(sc, face=face, fapu=fapu, displacement_order=displacement_order, fit=fit)
+    sc = _scene.load(p, format=scene_format, strict_bifs=strict_bifs, limits=limits)
+    return FaceModel.from_scene(sc, face=face, fapu=fapu, displacement_order=displacement_order, fit=fit,
+                                limits=limits)

@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from .. import spec
-from ..errors import Diagnostic, ValidationError
+from ..errors import Diagnostic, LimitError, ValidationError
+from ..limits import POINT_BYTES, TARGET_BYTES, Limits, default_limits
 from ..scene.nodes import Node, Scene
 from . import fapu as _fapu
 from . import tables as _tab
@@ -158,6 +159,24 @@ def _per_vertex(values: np.ndarray, index: np.ndarray, coord_index: np.ndarray, 
     return out
 
 
+def _graph_children(node: Node) -> list:
+    """The nodes :meth:`FaceModel._walk_graph` visits below ``node`` (grouping children, LOD level 0, the
+    chosen Switch child, a Shape's geometry)."""
+    t = node.type
+    if t in GROUPING:
+        return list(node.fields.get("children", []))
+    if t == "LOD":
+        return list(node.fields.get("level", []))[:1]
+    if t == "Switch":
+        w = int(node.fields.get("whichChoice", -1))
+        ch = node.fields.get("choice", [])
+        return [ch[w]] if 0 <= w < len(ch) else []
+    if t == "Shape":
+        g = node.fields.get("geometry")
+        return [g] if g is not None else []
+    return []
+
+
 def find_face(scene: Scene, face: str | None) -> Node:
     """The Face node used for decoding (D9): the first in depth-first order, or the one DEF'd ``face``;
     ValidationError when there is none."""
@@ -216,11 +235,14 @@ class FaceModel:
     # ------------------------------------------------------------------ building
     @classmethod
     def from_scene(cls, scene: Scene, *, face: str | None = None, fapu: Mapping[str, float] | None = None,
-                   displacement_order: str = "vertex", fit: str = "ignore") -> FaceModel:
+                   displacement_order: str = "vertex", fit: str = "ignore",
+                   limits: Limits | None = None) -> FaceModel:
         """Build the model of ``scene``'s Face (the first, or the one DEF'd ``face``; D9).
 
         ``fapu``: explicit raw FAPU distances (D1); ``displacement_order``: "vertex" | "interval" (D2);
-        ``fit``: "ignore" (warn, D8) | "error".  Raises :class:`ValidationError` with positions for tables
+        ``fit``: "ignore" (warn, D8) | "error".  ``limits``: :class:`~mpeg4fa.limits.Limits` (default: the
+        process default): the points of all mesh instances and the morph targets must fit its memory budget
+        (a USE bomb is refused with :class:`~mpeg4fa.errors.LimitError` and the numbers).  Raises :class:`ValidationError` with positions for tables
         that break D2/D4/D5/D10.
         """
         if displacement_order not in ("vertex", "interval"):
@@ -257,7 +279,8 @@ class FaceModel:
                     targets=[], ops=[], feature_points=pts, fp_present=present, fapu=fapu_vals,
                     fapu_errors=fapu_errs, fapu_explicit=explicit, warnings=warnings,
                     fap_node=face_node.fields.get("fap"), scene=scene,
-                    options={"face": face, "displacement_order": displacement_order, "fit": fit})
+                    options={"face": face, "displacement_order": displacement_order, "fit": fit,
+                             "limits": limits or default_limits()})
         if fdp is not None:
             model._walk_graph(list(fdp.fields.get("faceSceneGraph", [])))
             model._compile_tables(list(fdp.fields.get("faceDefTables", [])), displacement_order)
@@ -267,6 +290,9 @@ class FaceModel:
 
     def _walk_graph(self, roots: list[Node]) -> None:
         coord_ids: dict[int, int] = {}
+        self._check_instances(roots)
+        self._instanced = 0                  # points of all mesh instances so far (issue #29: USE bombs)
+        self._faces: dict[int, tuple[np.ndarray, int]] = {}
         stack: list[tuple[Node, int, tuple[int, ...], Node | None]] = [(n, -1, (), None) for n in reversed(roots)]
         mesh_k = 0
         while stack:
@@ -306,6 +332,38 @@ class FaceModel:
                 if isinstance(kid, Node):
                     stack.append((kid, parent, chain, None))
 
+    def _check_instances(self, roots: list[Node]) -> None:
+        """Count the mesh instances and their points before building any (a DAG walk, memoised per node):
+        a USE bomb is refused with the totals (LimitError; issue #29)."""
+        memo: dict[int, tuple[int, int]] = {}
+        stack: list[tuple[Node, bool]] = [(n, False) for n in roots if isinstance(n, Node)]
+        while stack:
+            node, done = stack.pop()
+            if id(node) in memo:
+                continue
+            kids = [k for k in _graph_children(node) if isinstance(k, Node)]
+            if not done:
+                stack.append((node, True))
+                stack.extend((k, False) for k in kids if id(k) not in memo)
+                continue
+            if node.type == "IndexedFaceSet":
+                coord = node.fields.get("coord")
+                pts = coord.fields.get("point") if isinstance(coord, Node) else None
+                memo[id(node)] = (1, int(np.size(pts)) // 3 if pts is not None else 0)
+            else:
+                memo[id(node)] = (sum(memo[id(k)][0] for k in kids), sum(memo[id(k)][1] for k in kids))
+        inst = sum(memo[id(n)][0] for n in roots if isinstance(n, Node))
+        points = sum(memo[id(n)][1] for n in roots if isinstance(n, Node))
+        limits: Limits = self.options["limits"]
+        if points * POINT_BYTES > limits.memory_budget:
+            pos = self.fdp.where("faceSceneGraph") if self.fdp is not None else None
+            raise LimitError(
+                f"fdp.faceSceneGraph has {inst} mesh instances with {points} points in all (a USE'd mesh counts "
+                f"once per instance); at {POINT_BYTES} bytes a point they need about {points * POINT_BYTES} bytes, "
+                f"more than the memory budget of {limits.memory_budget} bytes (Limits.memory_budget, "
+                f"MPEG4FA_MEMORY_BUDGET)", source=pos.source if pos else self.source,
+                line=pos.line if pos else None, col=pos.col if pos else None)
+
     def _add_mesh(self, ifs: Node, shape: Node | None, chain: tuple[int, ...], coord_ids: dict[int, int],
                   k: int) -> None:
         name = ifs.def_name or (shape.def_name if shape is not None else None) or f"mesh{k}"
@@ -321,7 +379,20 @@ class FaceModel:
             self.coords.append(CoordInfo(coord, pts))
         ci = coord_ids[id(coord)]
         n = self.coords[ci].neutral.shape[0]
-        faces, degenerate = triangulate(ifs, n, self.source)
+        self._instanced += n
+        limits: Limits = self.options["limits"]
+        if self._instanced * POINT_BYTES > limits.memory_budget:
+            pos = ifs.pos
+            raise LimitError(
+                f"mesh instance {len(self.meshes) + 1} ({name}, {n} points) brings the face model to "
+                f"{self._instanced} instanced points; at {POINT_BYTES} bytes each they need more than the memory "
+                f"budget of {limits.memory_budget} bytes (Limits.memory_budget, MPEG4FA_MEMORY_BUDGET; a USE'd "
+                f"mesh counts once per instance)", source=pos.source if pos else self.source,
+                line=pos.line if pos else None, col=pos.col if pos else None)
+        cached = self._faces.get(id(ifs))
+        if cached is None:                   # one triangulation per IndexedFaceSet, shared by its instances
+            cached = self._faces[id(ifs)] = triangulate(ifs, n, self.source)
+        faces, degenerate = cached
         if degenerate:
             pos = ifs.where("coordIndex")
             self.warnings.append(Diagnostic(
@@ -356,6 +427,7 @@ class FaceModel:
         ifs_coord = {id(m.node): m.coord for m in self.meshes}
         transform_nodes = {id(t.node) for t in self.transforms}
         self.targets = [_tab.CoordTargets() for _ in self.coords]
+        self._target_bytes = 0               # estimated memory of the morph targets (issue #29)
         entry_id = 0
         for ti, tnode in enumerate(tables):
             if tnode is None:
@@ -387,6 +459,15 @@ class FaceModel:
                     continue
                 ct = self.targets[c]
                 n_int = b.shape[0] - 1
+                self._target_bytes += n_int * (TARGET_BYTES + 24 * ci.shape[0])
+                if self._target_bytes > self.options["limits"].memory_budget:
+                    pos = fdm.where("intervalBorders")
+                    raise LimitError(
+                        f"{label}: the morph targets of the tables so far ({sum(len(t.lo) for t in self.targets)}"
+                        f" + {n_int} intervals) need about {self._target_bytes} bytes, more than the memory budget"
+                        f" of {self.options['limits'].memory_budget} bytes (Limits.memory_budget, "
+                        f"MPEG4FA_MEMORY_BUDGET)", source=pos.source if pos else src,
+                        line=pos.line if pos else None, col=pos.col if pos else None)
                 for j in range(n_int):
                     ct.table.append(info.index)
                     ct.entry.append(entry_id)

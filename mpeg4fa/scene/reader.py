@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gzip
+import io
 import os
 import zlib
 from pathlib import Path
@@ -72,12 +73,41 @@ def read_bytes(path: str | os.PathLike, max_bytes: int) -> bytes:
                              byte_offset=max_bytes)
         with open(p, "rb") as f:
             head = f.read(2)
-            f.seek(0)
             if head == _GZIP_MAGIC:
-                return _gunzip(f, max_bytes, source)
-            return f.read(max_bytes + 1)
+                # no seek: a pipe (``<(zcat ...)``, a FIFO) reads like a file (issue #29)
+                return _gunzip(_Prefixed(head, f), max_bytes, source)
+            data = head + f.read(max_bytes + 1 - len(head))
+            if len(data) > max_bytes:
+                raise LimitError(f"file has more than max_bytes={max_bytes} bytes", source=source,
+                                 byte_offset=max_bytes)
+            return data
     except OSError as exc:
         raise ParseError(f"cannot read: {exc.strerror or exc}", source=source) from None
+
+
+class _Prefixed(io.RawIOBase):
+    """A read-only stream: ``head`` then the rest of ``f`` (bytes already read from an unseekable file)."""
+
+    def __init__(self, head: bytes, f) -> None:
+        self._head, self._f, self._n = head, f, 0
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, b) -> int:
+        if self._head:
+            k = min(len(b), len(self._head))
+            b[:k] = self._head[:k]
+            self._head = self._head[k:]
+        else:
+            data = self._f.read(len(b))
+            k = len(data)
+            b[:k] = data
+        self._n += k
+        return k
+
+    def tell(self) -> int:
+        return self._n
 
 
 def _gunzip(f, max_bytes: int, source: str) -> bytes:
