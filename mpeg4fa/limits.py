@@ -77,6 +77,10 @@ FAP_RECORD_BYTES = 2 * (8 + 68 + 68 * 4 + 4 * 2 + 6 * 2 + 4)
 #: bytes per instanced mesh point a face model and its decode plan hold (float64 neutral, float32
 #: instance copy and one float32 output frame, with room for temporaries)
 POINT_BYTES = 64
+#: bytes per mesh instance besides its points (model, plan and output objects)
+INSTANCE_BYTES = 16 << 10
+#: bytes per scene node copied by PROTO expansion, besides its field values
+NODE_BYTES = 1024
 #: bytes per morph target (one interval of one FaceDefMesh) a model and its plan hold, besides 24 per vertex
 TARGET_BYTES = 1024
 #: bytes per decoded point per frame (float32 x, y, z)
@@ -149,4 +153,4 @@ def short_token(tok: str, n: int = MESSAGE_TOKEN_CHARS) -> str:
 
 
 __all__ = ["Limits", "default_limits", "set_default_limits", "limits_override", "MAX_NUMBER_CHARS",
-           "FAP_RECORD_BYTES", "POINT_BYTES", "TARGET_BYTES", "FRAME_POINT_BYTES", "parse_size", "short_token"]
+           "FAP_RECORD_BYTES", "POINT_BYTES", "TARGET_BYTES", "INSTANCE_BYTES", "NODE_BYTES", "FRAME_POINT_BYTES", "parse_size", "short_token"]

@@ -96,10 +96,13 @@ def _content_lines(data: bytes, lno0: int = 0) -> tuple[np.ndarray, np.ndarray, 
     lnos = np.arange(1, nl.size + 1, dtype=np.int64) + lno0
     if not cand.any():
         return b, nl + 1, lnos
-    keep = np.ones(nl.size, bool)
-    for i in np.flatnonzero(cand):
-        t = data[ls[i]:nl[i]].strip(b" \t")
-        keep[i] = bool(t) and not t.startswith(b"#")
+    # the first byte of each line that is not a space or tab (the LF of a blank line), vectorised: a flood
+    # of blank or indented lines costs no Python loop per line (issue #29)
+    nonws = (b != 32) & (b != 9)
+    nxt = np.where(nonws, np.arange(b.size), b.size)
+    nxt = np.minimum.accumulate(nxt[::-1])[::-1]
+    first = nxt[ls]
+    keep = (first < nl) & (b[np.minimum(first, b.size - 1)] != 35)
     if keep.all():
         return b, nl + 1, lnos
     length = nl - ls + 1
@@ -156,10 +159,14 @@ class Header:
         if not ntok.isascii() or not ntok.isdigit():
             raise ctx.error(f"number_of_frames {short_token(ntok)!r} is not an integer >= 0 (D14.3)", lno, ncol,
                             line)
-        if len(ntok.lstrip("0")) > 16 or int(ntok) >= C.MAX_FRAME:   # no int() on a hostile digit run
+        if len(ntok) > MAX_NUMBER_CHARS:
+            raise LimitError(f"number_of_frames {short_token(ntok)!r} is longer than {MAX_NUMBER_CHARS} characters "
+                             f"(the limit for a number)", source=ctx.source, line=lno, col=ncol, snippet=line)
+        digits = ntok.lstrip("0") or "0"
+        if len(digits) > 16 or int(digits) >= C.MAX_FRAME:       # no int() on a hostile digit run
             raise ctx.error(f"number_of_frames {short_token(ntok)} is too large (limit 2**53, D14.3)", lno, ncol,
                             line)
-        self.fps, self.n_frames, self.count_col = fps, int(ntok), ncol
+        self.fps, self.n_frames, self.count_col = fps, int(digits), ncol
         name = line[vcol - 1 + len(vtok):fcol - 1].strip(" \t")
         self.name = _BLANKS.sub(" ", name)
         ctx.divisor = float(v20_divisor) if self.version == "2.0" else 1.0
@@ -326,13 +333,20 @@ def _binary_input(obj: str | os.PathLike | IO, source: str) -> Iterator[tuple[IO
         text = isinstance(f, io.TextIOBase)
         if text or not _seekable(f):
             spool = stack.enter_context(tempfile.TemporaryFile())
-            while True:
+            run, lno = 0, 1                    # bytes since the last line end: a hostile endless line is
+            while True:                        # refused while copying, not after
                 block = _read(f, _READ_SIZE, source)
                 if not block:
                     break
                 if isinstance(block, str):
                     text = True
                     block = block.encode("utf-8", "surrogatepass")
+                cut = max(block.rfind(b"\n"), block.rfind(b"\r"))
+                run = run + len(block) if cut < 0 else len(block) - cut - 1
+                lno += block.count(b"\n")
+                if run > MAX_LINE:
+                    raise LimitError(f"line {lno} is longer than {MAX_LINE} bytes (MAX_LINE; no .fap line needs "
+                                     f"that)", source=source, line=lno, col=1)
                 spool.write(block)
             spool.seek(0)
             f = spool
@@ -365,10 +379,20 @@ def _pieces(f: IO[bytes], source: str) -> Iterator[tuple[np.ndarray, np.ndarray,
     lno = 0
     rest = b""
     first = True
+    pending: list[bytes] = []                      # blocks inside one long line: joined once (linear time)
+    pending_len = 0
     while True:
         block = _read(f, _READ_SIZE, source)
         eof = not block
-        data = rest + block
+        if not eof and b"\n" not in block and b"\r" not in block:
+            pending.append(block)
+            pending_len += len(block)
+            if len(rest) + pending_len > MAX_LINE:
+                raise LimitError(f"line {lno + 1} is longer than {MAX_LINE} bytes (MAX_LINE; no .fap line needs "
+                                 f"that)", source=source, line=lno + 1, col=1)
+            continue
+        data = rest + b"".join(pending) + block if pending else rest + block
+        pending, pending_len = [], 0
         if first and data.startswith(codecs.BOM_UTF8):
             data = data[3:]
         first = False
@@ -382,8 +406,8 @@ def _pieces(f: IO[bytes], source: str) -> Iterator[tuple[np.ndarray, np.ndarray,
         else:
             cut = data.rfind(b"\n") + 1
             data, rest = data[:cut], data[cut:] + hold
-        if len(rest) > MAX_LINE:
-            at = lno + data.count(b"\n") + 1
+        if len(rest) > MAX_LINE or data.find(b"\n") > MAX_LINE:   # only the first line can span pieces
+            at = lno + (data.count(b"\n") + 1 if len(rest) > MAX_LINE else 1)
             raise LimitError(f"line {at} is longer than {MAX_LINE} bytes (MAX_LINE; no .fap line needs that)",
                              source=source, line=at, col=1)
         if data:

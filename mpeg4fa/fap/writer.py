@@ -76,8 +76,8 @@ def _single_mask_integers(m: np.ndarray, frames: np.ndarray, vis: np.ndarray, ex
     common case of files converted from Xface or VREng); None when the values are not all integral."""
     cols = np.flatnonzero(m[2:]) + 2
     v = vals[:, cols].astype(np.float64)
-    if not ((v == np.floor(v)) & (np.abs(v) < 2.0 ** 53)).all():
-        return None
+    if not ((v == np.floor(v)) & (np.abs(v) < 2.0 ** 53)).all() or np.signbit(v[v == 0]).any():
+        return None                     # -0 is written "-0" by the per-value path
     parts = [frames[:, None]] + ([vis] if m[0] else []) + ([exp] if m[1] else []) + [v.astype(np.int64)]
     table = np.concatenate(parts, axis=1)
     mline = " ".join("1" if x else "0" for x in m)

@@ -20,6 +20,7 @@ from .. import spec
 from ..errors import Diagnostic, LimitError, ValidationError
 from ..limits import POINT_BYTES, TARGET_BYTES, Limits, default_limits
 from ..scene.nodes import Node, Scene
+from . import _budget
 from . import fapu as _fapu
 from . import tables as _tab
 from ._geometry import axis_angle_to_quat, compose, trs_affine
@@ -255,6 +256,7 @@ class FaceModel:
         except ImportError:
             expand_protos = None
         if expand_protos is not None and getattr(scene, "protos", None):
+            _budget.check_expansion(scene, limits or default_limits())
             scene = expand_protos(scene)
         src = scene.source
         face_node = find_face(scene, face)
@@ -333,36 +335,9 @@ class FaceModel:
                     stack.append((kid, parent, chain, None))
 
     def _check_instances(self, roots: list[Node]) -> None:
-        """Count the mesh instances and their points before building any (a DAG walk, memoised per node):
-        a USE bomb is refused with the totals (LimitError; issue #29)."""
-        memo: dict[int, tuple[int, int]] = {}
-        stack: list[tuple[Node, bool]] = [(n, False) for n in roots if isinstance(n, Node)]
-        while stack:
-            node, done = stack.pop()
-            if id(node) in memo:
-                continue
-            kids = [k for k in _graph_children(node) if isinstance(k, Node)]
-            if not done:
-                stack.append((node, True))
-                stack.extend((k, False) for k in kids if id(k) not in memo)
-                continue
-            if node.type == "IndexedFaceSet":
-                coord = node.fields.get("coord")
-                pts = coord.fields.get("point") if isinstance(coord, Node) else None
-                memo[id(node)] = (1, int(np.size(pts)) // 3 if pts is not None else 0)
-            else:
-                memo[id(node)] = (sum(memo[id(k)][0] for k in kids), sum(memo[id(k)][1] for k in kids))
-        inst = sum(memo[id(n)][0] for n in roots if isinstance(n, Node))
-        points = sum(memo[id(n)][1] for n in roots if isinstance(n, Node))
-        limits: Limits = self.options["limits"]
-        if points * POINT_BYTES > limits.memory_budget:
-            pos = self.fdp.where("faceSceneGraph") if self.fdp is not None else None
-            raise LimitError(
-                f"fdp.faceSceneGraph has {inst} mesh instances with {points} points in all (a USE'd mesh counts "
-                f"once per instance); at {POINT_BYTES} bytes a point they need about {points * POINT_BYTES} bytes, "
-                f"more than the memory budget of {limits.memory_budget} bytes (Limits.memory_budget, "
-                f"MPEG4FA_MEMORY_BUDGET)", source=pos.source if pos else self.source,
-                line=pos.line if pos else None, col=pos.col if pos else None)
+        """Refuse a USE bomb with the totals before building any mesh instance (issue #29)."""
+        _budget.check_instances(roots, _graph_children, self.options["limits"], self.source,
+                                self.fdp.where("faceSceneGraph") if self.fdp is not None else None)
 
     def _add_mesh(self, ifs: Node, shape: Node | None, chain: tuple[int, ...], coord_ids: dict[int, int],
                   k: int) -> None:

@@ -1,0 +1,345 @@
+"""Hostile-input fuzzing across the readers (issue #29; tests/test_hostile.py runs it briefly,
+benchmarks/fuzz_hostile.py at length).
+
+Three generator classes, each yielding ``(label, data)`` inputs for one *reader*:
+
+- **long tokens** (:func:`long_tokens`): digit runs, almost-numbers and long names of up to 10⁵ characters in
+  every numeric position of a scene (SF/MF fields, bracketed bulk arrays, SFImage) and of a .fap file (header
+  version, frame rate, frame count, mask and value tokens) — the inputs that made backtracking regexes
+  quadratic and ``int()`` raise;
+- **amplification** (:func:`amplifications`): small inputs that claim a lot — USE doubling over a Coordinate,
+  PROTO doubling, tables with many interval borders, 10⁶-token mask and value lines, blank-line floods, lines
+  beyond ``MAX_LINE``, more records than the budget;
+- **mutations** (:func:`mutations`): the scene and .fap fuzzers' own mutators, plus long-token insertion.
+
+The *readers*: ``scene`` (parse, then build the face model and decode one frame when there is a Face),
+``fap`` (:func:`~mpeg4fa.fap.parse_fap` on bytes) and ``fap-pipe`` (:func:`~mpeg4fa.fap.iter_fap` on an
+unseekable stream).  :func:`run_one` classifies an input: ``ok``, the Mpeg4faError class (with the limit
+named for a LimitError), or a *finding*: a foreign exception, a warning escaping the library (warnings are
+errors during the run), or an input slower than ``slow_s`` seconds.  Everything runs under a reduced memory
+budget (:data:`FUZZ_BUDGET`) so that amplification is refused quickly.
+"""
+
+from __future__ import annotations
+
+import io
+import random
+import re
+import resource
+import time
+import traceback
+import warnings
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import LimitError, Mpeg4faError
+from .limits import Limits, limits_override
+
+#: memory budget for fuzzing (bytes): amplification beyond it must be refused with a LimitError
+FUZZ_BUDGET = 64 << 20
+FUZZ_LIMITS = Limits(max_depth=64, max_nodes=20_000, max_expanded_nodes=200_000, max_bytes=64 << 20,
+                     memory_budget=FUZZ_BUDGET)
+READERS = ("scene", "fap", "fap-pipe")
+
+_H = "#VRML V2.0 utf8\n"
+_MASK3 = "0 0 1" + " 0" * 65
+
+
+# ------------------------------------------------------------------------------------------- long tokens
+
+def _token(rng: random.Random, n: int) -> str:
+    """A hostile token of about ``n`` characters."""
+    d = "9" * n
+    return rng.choice([
+        d, d + "x", d + ".", d + ".5", "-" + d, "+" + d + "e", "1." + d + "e+", "." + d + "-", "0x" + "f" * n,
+        "0x" + "f" * n + "g", "1e" + d, "0." + "0" * n + "1", d + "e" + d, "1" * n + "..", "a" * n, "1" + "a" * n,
+        "-" * n, "." * n, "1e-" + d, "nan" + d, "0" * n + "1", "١" * n])
+
+
+_SCENE_SLOTS = [
+    "Transform {{ scale {t} 1 1 }}", "Transform {{ translation 0 {t} 0 }}", "Coordinate {{ point [ 0 0 {t} ] }}",
+    "Coordinate {{ point [ {t} ] }}", "Coordinate {{ point [ 0 0 0, 1 1 {t} # c\n ] }}",
+    "IndexedFaceSet {{ coordIndex [ 0 {t} ] }}", "Switch {{ whichChoice {t} }}", "PixelTexture {{ image {t} 1 1 0 }}",
+    "PixelTexture {{ image 1 1 1 {t} }}", "DEF {t} Group {{ }}", "WorldInfo {{ title \"{t}\" }}",
+    "Group {{ }} # {t}\n", "FaceDefTables {{ fapID {t} }}", "FAP {{ open_jaw {t} }}", "Material {{ shininess {t} }}",
+    "TimeSensor {{ cycleInterval {t} }}", "Group {{ children [ {t} ] }}"]
+
+_FAP_SLOTS = [
+    "{t} x 25 1\n" + _MASK3 + "\n0 5\n", "2.1 x {t} 1\n" + _MASK3 + "\n0 5\n", "2.1 x 25 {t}\n" + _MASK3 + "\n0 5\n",
+    "2.1 {t} 25 1\n" + _MASK3 + "\n0 5\n", "2.1 x 25 1\n" + _MASK3 + "\n{t} 5\n", "2.1 x 25 1\n" + _MASK3 + "\n0 {t}\n",
+    "2.1 x 25 1\n{t}" + _MASK3[1:] + "\n0 5\n", "2.1 x 25 1\n" + _MASK3 + " {t}\n0 5\n",
+    "2.1 x 25 2\n" + _MASK3 + "\n0 5\n" + _MASK3 + "\n1 {t} \n", "2.1 x 25 1\n# {t}\n" + _MASK3 + "\n0 5\n",
+    "2.1 x 25 1\n1" + " 0" * 67 + "\n0 1 2 {t} 0\n"]
+
+
+def long_tokens(rng: random.Random, reader: str, max_len: int = 100_000) -> tuple[str, bytes | str]:
+    """One long-token input for ``reader``."""
+    n = int(10 ** rng.uniform(2, np.log10(max_len)))
+    t = _token(rng, n)
+    if reader == "scene":
+        return f"long-token/scene/{len(t)}", _H + rng.choice(_SCENE_SLOTS).format(t=t)
+    return f"long-token/fap/{len(t)}", rng.choice(_FAP_SLOTS).format(t=t).encode("utf-8")
+
+
+# ----------------------------------------------------------------------------------------- amplification
+
+def _coordinate(n: int) -> str:
+    return "Coordinate { point [ " + " ".join(f"{i % 7} {i % 5} {i % 3}" for i in range(n)) + " ] }"
+
+
+def use_bomb(levels: int, points: int) -> str:
+    """A Face whose faceSceneGraph doubles one IndexedFaceSet ``levels`` times (2**(levels+1) - 1 instances)."""
+    lines = [_H, "Face { fdp FDP { faceSceneGraph [",
+             f"DEF L0 Transform {{ children [ Shape {{ geometry IndexedFaceSet {{ coord {_coordinate(points)} "
+             f"coordIndex [ 0 1 2 -1 ] }} }} ] }}"]
+    lines += [f"DEF L{k} Transform {{ children [ USE L{k - 1} USE L{k - 1} ] }}" for k in range(1, levels + 1)]
+    return "\n".join(lines) + "\n] } }\n"
+
+
+def proto_bomb(levels: int, points: int) -> str:
+    """PROTO doubling: P_k's body holds two P_(k-1) instances over one Coordinate."""
+    out = [_H, f"PROTO P0 [ ] {{ Shape {{ geometry IndexedFaceSet {{ coord {_coordinate(points)} "
+               f"coordIndex [ 0 1 2 -1 ] }} }} }}"]
+    out += [f"PROTO P{k} [ ] {{ Group {{ children [ P{k - 1} {{ }} P{k - 1} {{ }} ] }} }}"
+            for k in range(1, levels + 1)]
+    out.append(f"Face {{ fdp FDP {{ faceSceneGraph [ P{levels} {{ }} ] }} }}")
+    return "\n".join(out) + "\n"
+
+
+def border_bomb(tables: int, borders: int) -> str:
+    """``tables`` FaceDefTables, each one FaceDefMesh of ``borders`` interval borders over one vertex."""
+    b = " ".join(str(i - borders // 2) for i in range(borders))
+    d = " ".join("0 1 0" for _ in range(borders - 1))
+    t = [f"FaceDefTables {{ fapID {3 + k} faceDefMesh [ FaceDefMesh {{ faceSceneGraphNode USE S "
+         f"intervalBorders [ {b} ] coordIndex [ 0 ] displacements [ {d} ] }} ] }}" for k in range(tables)]
+    return (_H + "Face { fdp FDP { faceSceneGraph [ Shape { geometry DEF S IndexedFaceSet { coord "
+            + _coordinate(3) + " coordIndex [ 0 1 2 -1 ] } } ]\n faceDefTables [ " + "\n".join(t) + " ] } }\n")
+
+
+def amplifications(rng: random.Random, reader: str) -> tuple[str, bytes | str]:
+    """One amplification input for ``reader``."""
+    if reader == "scene":
+        k = rng.randrange(4)
+        if k == 0:
+            lv, n = rng.randint(4, 22), rng.choice([3, 50, 500, 2000])
+            return f"amplify/use-bomb/{lv}x{n}", use_bomb(lv, n)
+        if k == 1:
+            lv, n = rng.randint(4, 22), rng.choice([3, 50, 500])
+            return f"amplify/proto-bomb/{lv}x{n}", proto_bomb(lv, n)
+        if k == 2:
+            t, b = rng.randint(1, 10), rng.choice([2, 100, 5000, 50_000])
+            return f"amplify/borders/{t}x{b}", border_bomb(t, b)
+        n = rng.choice([10, 1000, 100_000])
+        return f"amplify/deep-mf/{n}", _H + "Group { children [ " + "Group { } " * n + "] }"
+    k = rng.randrange(6)
+    if k == 0:
+        n = rng.choice([69, 1000, 10 ** 5, 2 * 10 ** 6])
+        return f"amplify/mask-line/{n}", ("2.1 x 25 1\n" + "0 " * n + "\n0\n").encode()
+    if k == 1:
+        n = rng.choice([100, 10 ** 5, 2 * 10 ** 6])
+        return f"amplify/value-line/{n}", ("2.1 x 25 1\n" + _MASK3 + "\n0" + " 1" * n + "\n").encode()
+    if k == 2:
+        n = rng.choice([10 ** 4, 10 ** 6, 4 * 10 ** 6])
+        return f"amplify/blank-lines/{n}", b"2.1 x 25 1\n" + rng.choice([b"\n", b"\r\n", b" \n", b"#\n"]) * n
+    if k == 3:
+        n = rng.choice([1 << 20, (1 << 24) + 10])
+        return f"amplify/long-line/{n}", b"2.1 x 25 1\n#" + b"c" * n + b"\n" + _MASK3.encode() + b"\n0 5\n"
+    if k == 4:
+        n = rng.choice([10, 1000, 200_000])
+        rec = ("1" + " 0" * 67 + "\n{f} 0\n")
+        return f"amplify/records/{n}", ("2.1 x 25 1\n" + "".join(rec.format(f=f) for f in range(n))).encode()
+    n = rng.choice([10, 10 ** 4, 10 ** 6])
+    return f"amplify/header-name/{n}", ("2.1 " + "n " * n + "25 1\n" + _MASK3 + "\n0 5\n").encode()
+
+
+# ------------------------------------------------------------------------------------------------ mutations
+
+def mutations(rng: random.Random, reader: str) -> tuple[str, bytes | str]:
+    """One mutated input: the project's scene/.fap mutators, sometimes with a long token spliced in."""
+    if reader == "scene":
+        from .scene import _fuzz as sf
+
+        text = sf.mutate(rng.choice(_scene_seeds()), rng)
+    else:
+        from .fap import _fuzz as ff
+
+        text = ff.mutate(rng, rng.choice(_fap_seeds(rng)))
+    if rng.random() < 0.2:
+        tok = _token(rng, int(10 ** rng.uniform(2, 4.5)))
+        if isinstance(text, bytes):
+            i = rng.randrange(len(text) + 1)
+            text = text[:i] + tok.encode() + text[i:]
+        else:
+            i = rng.randrange(len(text) + 1)
+            text = text[:i] + tok + text[i:]
+    return "mutation/" + reader, text
+
+
+_SEEDS: dict[str, list] = {}
+
+
+def _scene_seeds() -> list[str]:
+    if "scene" not in _SEEDS:
+        from .scene import _fuzz as sf
+
+        _SEEDS["scene"] = sf.seeds() + [use_bomb(3, 5), proto_bomb(3, 5), border_bomb(2, 5)]
+    return _SEEDS["scene"]
+
+
+def _fap_seeds(rng: random.Random) -> list[str]:
+    if "fap" not in _SEEDS:
+        from .fap import _fuzz as ff
+
+        _SEEDS["fap"] = ff.seeds(random.Random(0))
+    return _SEEDS["fap"]
+
+
+GENERATORS = {"long-token": long_tokens, "amplify": amplifications, "mutation": mutations}
+
+
+# ---------------------------------------------------------------------------------------------- readers
+
+class Pipe(io.RawIOBase):
+    """An unseekable binary stream over bytes (what ``<(cat x.fap)`` gives)."""
+
+    def __init__(self, data: bytes) -> None:
+        self._b = io.BytesIO(data)
+
+    def readable(self) -> bool:
+        return True
+
+    def seekable(self) -> bool:
+        return False
+
+    def readinto(self, b) -> int:
+        return self._b.readinto(b)
+
+
+def _read_scene(data: bytes | str) -> None:
+    from .animate.decoder import decode
+    from .model.facemodel import FaceModel
+    from .scene import parse
+
+    scene = parse(data, "fuzz.wrl", limits=FUZZ_LIMITS)
+    if not any(r.type == "Face" for r in scene.roots):
+        return
+    model = FaceModel.from_scene(scene, limits=FUZZ_LIMITS)
+    from .fap import FapStream
+
+    mask = np.zeros((2, 68), bool)
+    mask[:, 2:] = True
+    vals = np.full((2, 68), 100.0, np.float32)
+    st = FapStream(fps=25.0, frame_numbers=np.arange(2), mask=mask, values=vals,
+                   viseme=np.zeros((2, 4), np.int16), expression=np.zeros((2, 6), np.int16))
+    decode(model, st, range_check="lenient")
+
+
+def _read_fap(data: bytes | str) -> None:
+    from .fap import parse_fap
+
+    parse_fap(data, "fuzz.fap", limits=FUZZ_LIMITS)
+
+
+def _read_fap_pipe(data: bytes | str) -> None:
+    from .fap import iter_fap
+
+    raw = data.encode("utf-8", "surrogatepass") if isinstance(data, str) else data
+    for _ in iter_fap(Pipe(raw), chunk=1024):
+        pass
+
+
+_READ = {"scene": _read_scene, "fap": _read_fap, "fap-pipe": _read_fap_pipe}
+_LIMIT_RE = re.compile(r"(max_\w+|memory budget|MAX_LINE|limited to \d+ characters|longer than \d+)")
+
+
+def run_one(reader: str, data: bytes | str, slow_s: float = 2.0) -> tuple[str, str | None]:
+    """(outcome class, finding report or None) of one input through ``reader``."""
+    t0 = time.perf_counter()
+    finding = None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            with limits_override(memory_budget=FUZZ_BUDGET):
+                _READ[reader](data)
+        outcome = "ok"
+    except LimitError as e:
+        m = _LIMIT_RE.search(e.msg)
+        outcome = f"LimitError[{m.group(1) if m else '?'}]"
+    except Mpeg4faError as e:
+        outcome = type(e).__name__
+    except Exception as e:  # noqa: BLE001 - the findings
+        outcome = f"FOREIGN {type(e).__name__}"
+        finding = f"{type(e).__name__}: {str(e)[:300]}\n{traceback.format_exc(limit=-4)}"
+    dt = time.perf_counter() - t0
+    limit = slow_s * max(1.0, len(data) / 1e6)          # linear work is allowed: slow_s per MB
+    if finding is None and dt > limit:
+        outcome, finding = "SLOW", f"{dt:.2f} s for {len(data)} characters (limit {limit:.1f} s)"
+    return outcome, finding
+
+
+@dataclass
+class Report:
+    """Counts per reader and generator, the outcome classes, the findings (first few kept) and peak RSS."""
+
+    inputs: Counter = field(default_factory=Counter)
+    classes: Counter = field(default_factory=Counter)
+    findings: list[tuple[str, str, str]] = field(default_factory=list)
+    n_findings: int = 0
+    seconds: float = 0.0
+
+    @property
+    def peak_rss(self) -> int:
+        """Peak resident set size of this process (bytes)."""
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+    def text(self) -> str:
+        lines = [f"{sum(self.inputs.values())} inputs in {self.seconds:.1f} s; peak RSS "
+                 f"{self.peak_rss / 2 ** 20:.0f} MiB (fuzz budget {FUZZ_BUDGET >> 20} MiB); "
+                 f"{self.n_findings} findings"]
+        for r in READERS:
+            per = {g: self.inputs[(r, g)] for g in GENERATORS if self.inputs[(r, g)]}
+            if per:
+                lines.append(f"  {r:9s} {sum(per.values()):8d} inputs  " + "  ".join(f"{g} {n}" for g, n in per.items()))
+        lines.append("  outcome classes: " + ", ".join(f"{c} {n}" for c, n in self.classes.most_common()))
+        for label, data, rep in self.findings[:5]:
+            lines.append(f"--- {label}: {rep}\n    input: {data[:300]!r}")
+        return "\n".join(lines)
+
+
+def run(n: int | None = None, seconds: float | None = None, seed: int = 0, readers=READERS,
+        weights: tuple[float, float, float] = (0.2, 0.05, 0.75), slow_s: float = 2.0) -> Report:
+    """Fuzz ``readers`` in turn until ``n`` inputs per reader or ``seconds`` have passed."""
+    rng = random.Random(seed)
+    rep = Report()
+    t0 = time.perf_counter()
+    gens = list(GENERATORS)
+    i = 0
+    while True:
+        if n is not None and min(sum(rep.inputs[(r, g)] for g in gens) for r in readers) >= n:
+            break
+        if seconds is not None and time.perf_counter() - t0 > seconds:
+            break
+        reader = readers[i % len(readers)]
+        i += 1
+        g = rng.choices(gens, weights)[0]
+        label, data = GENERATORS[g](rng, reader)
+        outcome, finding = run_one(reader, data, slow_s)
+        rep.inputs[(reader, g)] += 1
+        rep.classes[outcome] += 1
+        if finding is not None:
+            rep.n_findings += 1
+            if len(rep.findings) < 50:
+                rep.findings.append((f"{reader} {label}", data if isinstance(data, str) else data.decode("latin-1"),
+                                     finding))
+    rep.seconds = time.perf_counter() - t0
+    return rep
+
+
+def inputs_of(generator: str, reader: str, count: int, seed: int = 0) -> Iterator[tuple[str, bytes | str]]:
+    """``count`` inputs of one generator (for tests)."""
+    rng = random.Random(seed)
+    for _ in range(count):
+        yield GENERATORS[generator](rng, reader)
