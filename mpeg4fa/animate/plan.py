@@ -43,18 +43,20 @@ def _unit_for(model: FaceModel, fap_id: int, use_fapu: bool, missing: dict[int, 
     return model.fapu[name] / 1024.0
 
 
-def _deltas32(model: FaceModel, ct: _tab.CoordTargets, j: int, scale: float) -> np.ndarray:
-    """Target ``j``'s deltas D × s_f as float32 (K, 3); a product beyond the float32 range is a positioned
+def _deltas32(model: FaceModel, ct: _tab.CoordTargets, scale: np.ndarray) -> list[np.ndarray]:
+    """Per target, the deltas D × s_f as float32 (K, 3); a product beyond the float32 range is a positioned
     ValidationError (D10: no non-finite number; the library stays quiet: no overflow warning, issue #29)."""
     with np.errstate(over="ignore", invalid="ignore"):
-        d = (ct.disp[j] * scale).astype(np.float32)
-    if not np.isfinite(d).all():
-        node = model.tables[int(ct.table[j])].node
-        pos = node.where("faceDefMesh")
-        raise ValidationError(f"{ct.names[j]}: displacements × the FAP unit ({scale:g}) are beyond the float32 "
-                              f"range of the decoded points (D10)", pos.source if pos else model.source,
-                              pos.line if pos else None, pos.col if pos else None)
-    return d
+        out = [(ct.disp[j] * scale[j]).astype(np.float32) for j in range(len(ct))]
+        finite = np.isfinite(np.concatenate([d.ravel() for d in out]).sum(dtype=np.float64)) if out else True
+    if finite:
+        return out
+    j = next(j for j, d in enumerate(out) if not np.isfinite(d).all())
+    node = model.tables[int(ct.table[j])].node
+    pos = node.where("faceDefMesh")
+    raise ValidationError(f"{ct.names[j]}: displacements × the FAP unit ({scale[j]:g}) are beyond the float32 "
+                          f"range of the decoded points (D10)", pos.source if pos else model.source,
+                          pos.line if pos else None, pos.col if pos else None)
 
 
 class _CoordPlan:
@@ -82,11 +84,11 @@ class _CoordPlan:
         self.active = active
         self.target_disp = ct.disp  # per target (K, 3) raw D (model units per FAP unit before s_f)
         self.target_indices = [np.asarray(i, np.int64) for i in ct.indices]
+        deltas = _deltas32(model, ct, self.scale)
         self.targets = [
             MorphTarget(name=ct.names[j], fap_id=int(ct.fap_id[j]), select=int(ct.select[j]),
                         interval=int(ct.interval[j]), lo=float(ct.lo[j]), hi=float(ct.hi[j]),
-                        indices=np.asarray(ct.indices[j], np.int64),
-                        deltas=_deltas32(model, ct, j, self.scale[j]))
+                        indices=np.asarray(ct.indices[j], np.int64), deltas=deltas[j])
             for j in range(n_t)]
         self._clip0 = np.clip(0.0, self.lo, self.hi) if n_t else np.zeros(0)
         self._two = np.nonzero(self.ch1 != _NO_CH)[0]    # targets driven by two channels (FAP 1/2, D5)
@@ -124,7 +126,14 @@ class _Plan:
                 lin, off = np.eye(3), np.zeros(3)
             else:
                 lin, off = model.instance_affine(m)
-            neutral = (cp.neutral @ lin.T + off).astype(np.float32)
+            with np.errstate(over="ignore", invalid="ignore"):
+                neutral = (cp.neutral @ lin.T + off).astype(np.float32)
+            if not np.isfinite(neutral.sum(dtype=np.float64)):
+                pos = m.node.where("coord")
+                raise ValidationError(f"mesh {m.name}: its neutral points (after the static Transforms) are beyond "
+                                      f"the float32 range of the decoded points (D10)",
+                                      pos.source if pos else model.source, pos.line if pos else None,
+                                      pos.col if pos else None)
             self.inst.append({"animated": animated, "neutral": neutral, "lin": lin})
         self._deform: list[_DeformCoord] | None = None
         self._neutral_affine: list[tuple[np.ndarray, np.ndarray]] | None = None

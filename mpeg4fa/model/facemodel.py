@@ -524,11 +524,23 @@ class FaceModel:
         return {(t.fap_id, t.select) for t in self.tables if t.selected}
 
     def instance_affine(self, mesh: MeshInstance) -> tuple[np.ndarray, np.ndarray]:
-        """Neutral Face-frame affine (3, 3), (3,) of a mesh instance's Transform chain (D9)."""
-        lin, off = np.eye(3), np.zeros(3)
-        for k in mesh.chain:  # outermost first
-            lin, off = compose((lin, off), self.transforms[k].affine())
-        return lin, off
+        """Neutral Face-frame affine (3, 3), (3,) of a mesh instance's Transform chain (D9).  Chain prefixes are
+        cached: USE'd subgraphs share them, so N instances under a depth-d chain cost O(N + d), not O(N·d)."""
+        cache = self._cache.setdefault("chain_affine", {})
+        node_aff = self._cache.setdefault("node_affine", {})   # instances of one Transform node share it
+        chain = mesh.chain
+        j = len(chain)
+        while j and chain[:j] not in cache:
+            j -= 1
+        lin, off = cache[chain[:j]] if j else (np.eye(3), np.zeros(3))
+        for i in range(j, len(chain)):  # outermost first
+            tr = self.transforms[chain[i]]
+            aff = node_aff.get(id(tr.node))
+            if aff is None:
+                aff = node_aff[id(tr.node)] = tr.affine()
+            lin, off = compose((lin, off), aff)
+            cache[chain[:i + 1]] = (lin, off)
+        return lin.copy(), off.copy()
 
     def neutral_points(self) -> list[np.ndarray]:
         """Per mesh instance, (N, 3) float64 neutral points in the Face frame (D9)."""

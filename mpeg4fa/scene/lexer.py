@@ -215,7 +215,10 @@ class Lexer:
     def int_token(self, tok: str, p: int, what: str, alt: str = "") -> int:
         if INT.fullmatch(tok):                         # linear (possessive); long ones fail the range below
             # more than 12 characters cannot be a 32-bit integer (and int() refuses > 4300 digits)
-            v = None if len(tok.lstrip("+-0")) > 12 else int(tok, 16) if "x" in tok or "X" in tok else int(tok)
+            body = tok.lstrip("+-")
+            hexa = body[1:2] in ("x", "X")
+            digits = (body[2:] if hexa else body).lstrip("0") or "0"    # int() only on <= 12 digits
+            v = None if len(digits) > 12 else int(digits, 16 if hexa else 10) * (-1 if tok[0] == "-" else 1)
             if v is None or not INT32_MIN <= v <= INT32_MAX:
                 raise self.error(f"integer {short(tok)} is outside the 32-bit range ({what})", p)
             return v
