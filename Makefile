@@ -36,6 +36,7 @@ FUZZ_SECONDS ?= 300
 fuzz: $(STAMP)
 	$(PY) benchmarks/fuzz_scene.py --seconds $(FUZZ_SECONDS)
 	$(PY) benchmarks/fuzz_fap.py --seconds $(FUZZ_SECONDS)
+	$(PY) benchmarks/fuzz_hostile.py --seconds $(FUZZ_SECONDS)
 
 conformance-regen: $(STAMP)
 	$(PY) conformance/regen.py
