@@ -82,7 +82,7 @@ INSTANCE_BYTES = 16 << 10
 #: bytes per scene node copied by PROTO expansion, besides its field values
 NODE_BYTES = 1024
 #: bytes per morph target (one interval of one FaceDefMesh) a model and its plan hold, besides 24 per vertex
-TARGET_BYTES = 1024
+TARGET_BYTES = 1536
 #: bytes per decoded point per frame (float32 x, y, z)
 FRAME_POINT_BYTES = 12
 

@@ -235,6 +235,24 @@ def test_interval_border_bomb_refused():
         FaceModel.from_scene(scene, limits=Limits(memory_budget=8 << 20))
 
 
+def test_ten_tables_of_200k_borders_refused_under_the_default_budget():
+    """Reproducer: 10 tables × 2·10⁵ interval borders (2·10⁶ morph targets) exhausted memory; refused from the
+    field sizes, before compiling any table."""
+    from mpeg4fa.model import build as B
+    from mpeg4fa.model.facemodel import FaceModel
+
+    sc = B.synthetic_face(n_vertices=100, faps=(3,), intervals=2)
+    fdp = sc.roots[0].fields["fdp"]
+    ifs = fdp.fields["faceDefTables"][0].fields["faceDefMesh"][0].fields["faceSceneGraphNode"]
+    nb = 200_000
+    borders = np.arange(nb) - nb // 2
+    fdp.fields["faceDefTables"] = [B.face_def_tables(f, meshes=[B.face_def_mesh(ifs, borders, [0],
+                                                                                 np.zeros((nb - 1, 3)))])
+                                   for f in range(3, 13)]
+    dt, e = timed(FaceModel.from_scene, sc)
+    assert isinstance(e, LimitError) and "1999990 intervals" in e.msg and dt < 5, (dt, e)
+
+
 def test_decode_checks_output_size_before_allocating():
     from mpeg4fa.animate.decoder import decode
     from mpeg4fa.model import build as B

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import LimitError
-from ..limits import INSTANCE_BYTES, NODE_BYTES, POINT_BYTES, Limits
+from ..limits import INSTANCE_BYTES, NODE_BYTES, POINT_BYTES, TARGET_BYTES, Limits
 from ..scene.nodes import Node, Scene, SFImage
 from ..scene.parser import ProtoDecl
 
@@ -140,3 +140,25 @@ def check_instances(roots: list[Node], children: Callable[[Node], list], limits:
             f"{need} bytes, more than the memory budget of {limits.memory_budget} bytes (Limits.memory_budget, "
             f"MPEG4FA_MEMORY_BUDGET)", source=where.source if where else source,
             line=where.line if where else None, col=where.col if where else None)
+
+
+def check_targets(tables: list, limits: Limits, source: str) -> None:
+    """Refuse FaceDefTables whose morph targets (one per interval of each FaceDefMesh: ``TARGET_BYTES`` plus
+    24 bytes per vertex) exceed the budget, from the field sizes alone, before any is compiled."""
+    need, n_int = 0, 0
+    for t in tables:
+        if not isinstance(t, Node):
+            continue
+        for fdm in t.fields.get("faceDefMesh", []):
+            if not isinstance(fdm, Node):
+                continue
+            k = max(int(np.size(fdm.fields.get("intervalBorders", ()))) - 1, 0)
+            n_int += k
+            need += k * (TARGET_BYTES + 24 * int(np.size(fdm.fields.get("coordIndex", ()))))
+    if need > limits.memory_budget:
+        first = next((t for t in tables if isinstance(t, Node)), None)
+        pos = first.where("faceDefMesh") if first is not None else None
+        raise LimitError(f"the FaceDefTables have {n_int} intervals in all; their morph targets need about {need} "
+                         f"bytes, more than the memory budget of {limits.memory_budget} bytes "
+                         f"(Limits.memory_budget, MPEG4FA_MEMORY_BUDGET)", source=pos.source if pos else source,
+                         line=pos.line if pos else None, col=pos.col if pos else None)

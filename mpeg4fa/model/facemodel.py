@@ -403,6 +403,7 @@ class FaceModel:
         transform_nodes = {id(t.node) for t in self.transforms}
         self.targets = [_tab.CoordTargets() for _ in self.coords]
         self._target_bytes = 0               # estimated memory of the morph targets (issue #29)
+        _budget.check_targets(tables, self.options["limits"], src)
         entry_id = 0
         for ti, tnode in enumerate(tables):
             if tnode is None:
