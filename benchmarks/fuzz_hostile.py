@@ -3,8 +3,9 @@
 fuzz memory budget (mpeg4fa._hostile.FUZZ_BUDGET) with warnings as errors.
 
 A *finding* is a foreign exception (anything but an Mpeg4faError), a warning escaping the library, or an
-input slower than ``--slow`` seconds per MB.  Prints the CPU, the inputs per reader and generator, the
-outcome classes (which Mpeg4faError, which limit), the findings and the peak RSS; exit status 1 on a finding.
+input taking more than ``--slow`` CPU seconds per MB.  Prints the CPU, the inputs per reader and
+generator, the outcome classes (which Mpeg4faError, which limit), the findings and the peak RSS; exit
+status 1 on a finding.
 
 Run: ``python benchmarks/fuzz_hostile.py [--n N per reader] [--seconds S] [--seed K]`` (default 50 s).
 """
@@ -39,7 +40,7 @@ def main() -> int:
     ap.add_argument("--readers", default=",".join(H.READERS), help="comma-separated: " + ", ".join(H.READERS))
     ap.add_argument("--weights", default="0.2,0.05,0.75",
                     help="generator weights long-token,amplify,mutation (default 0.2,0.05,0.75)")
-    ap.add_argument("--slow", type=float, default=2.0, help="seconds per MB of input counted as a stall")
+    ap.add_argument("--slow", type=float, default=2.0, help="CPU seconds per MB of input counted as a stall")
     args = ap.parse_args()
     seconds = args.seconds if args.seconds is not None else (None if args.n else 50.0)
     readers = tuple(r for r in args.readers.split(",") if r)

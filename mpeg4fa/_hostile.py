@@ -16,8 +16,8 @@ The *readers*: ``scene`` (parse, then build the face model and decode one frame 
 ``fap`` (:func:`~mpeg4fa.fap.parse_fap` on bytes) and ``fap-pipe`` (:func:`~mpeg4fa.fap.iter_fap` on an
 unseekable stream).  :func:`run_one` classifies an input: ``ok``, the Mpeg4faError class (with the limit
 named for a LimitError), or a *finding*: a foreign exception, a warning escaping the library (warnings are
-errors during the run), or an input slower than ``slow_s`` seconds.  Everything runs under a reduced memory
-budget (:data:`FUZZ_BUDGET`) so that amplification is refused quickly.
+errors during the run), or an input taking more than ``slow_s`` seconds of CPU time per MB.  Everything
+runs under a reduced memory budget (:data:`FUZZ_BUDGET`) so that amplification is refused quickly.
 """
 
 from __future__ import annotations
@@ -257,7 +257,7 @@ _LIMIT_RE = re.compile(r"(max_\w+|memory budget|MAX_LINE|limited to \d+ characte
 
 def run_one(reader: str, data: bytes | str, slow_s: float = 2.0) -> tuple[str, str | None]:
     """(outcome class, finding report or None) of one input through ``reader``."""
-    t0 = time.perf_counter()
+    t0 = time.process_time()             # CPU time: a stall is work, not the load of a shared machine
     finding = None
     try:
         with warnings.catch_warnings():
@@ -273,7 +273,7 @@ def run_one(reader: str, data: bytes | str, slow_s: float = 2.0) -> tuple[str, s
     except Exception as e:  # noqa: BLE001 - the findings
         outcome = f"FOREIGN {type(e).__name__}"
         finding = f"{type(e).__name__}: {str(e)[:300]}\n{traceback.format_exc(limit=-4)}"
-    dt = time.perf_counter() - t0
+    dt = time.process_time() - t0
     limit = slow_s * max(1.0, len(data) / 1e6)          # linear work is allowed: slow_s per MB
     if finding is None and dt > limit:
         outcome, finding = "SLOW", f"{dt:.2f} s for {len(data)} characters (limit {limit:.1f} s)"
