@@ -14,11 +14,14 @@ from typing import Any
 import numpy as np
 
 from .. import spec
-from ..errors import Diagnostic
+from ..errors import Diagnostic, LimitError, ValidationError
+from ..limits import FRAME_POINT_BYTES, default_limits
 from ..model import tables as _tab
 from ..model._geometry import axis_angle_to_quat, quat_mul, trs_affine
 from ..model.facemodel import FaceModel
 from . import buffers as _buffers
+from ._finite import check_finite as _check_finite
+from ._finite import deltas32 as _deltas32
 from .animation import AnimatedMesh, Animation, DeformedCoord, MorphTarget, TransformTrack
 
 _NO_CH = _tab.N_CHANNELS  # index of the all-zero amplitude column
@@ -66,11 +69,11 @@ class _CoordPlan:
         self.active = active
         self.target_disp = ct.disp  # per target (K, 3) raw D (model units per FAP unit before s_f)
         self.target_indices = [np.asarray(i, np.int64) for i in ct.indices]
+        deltas = _deltas32(model, ct, self.scale)
         self.targets = [
             MorphTarget(name=ct.names[j], fap_id=int(ct.fap_id[j]), select=int(ct.select[j]),
                         interval=int(ct.interval[j]), lo=float(ct.lo[j]), hi=float(ct.hi[j]),
-                        indices=np.asarray(ct.indices[j], np.int64),
-                        deltas=(ct.disp[j] * self.scale[j]).astype(np.float32))
+                        indices=np.asarray(ct.indices[j], np.int64), deltas=deltas[j])
             for j in range(n_t)]
         self._clip0 = np.clip(0.0, self.lo, self.hi) if n_t else np.zeros(0)
         self._two = np.nonzero(self.ch1 != _NO_CH)[0]    # targets driven by two channels (FAP 1/2, D5)
@@ -108,7 +111,14 @@ class _Plan:
                 lin, off = np.eye(3), np.zeros(3)
             else:
                 lin, off = model.instance_affine(m)
-            neutral = (cp.neutral @ lin.T + off).astype(np.float32)
+            with np.errstate(over="ignore", invalid="ignore"):
+                neutral = (cp.neutral @ lin.T + off).astype(np.float32)
+            if not np.isfinite(neutral.sum(dtype=np.float64)):
+                pos = m.node.where("coord")
+                raise ValidationError(f"mesh {m.name}: its neutral points (after the static Transforms) are beyond "
+                                      f"the float32 range of the decoded points (D10)",
+                                      pos.source if pos else model.source, pos.line if pos else None,
+                                      pos.col if pos else None)
             self.inst.append({"animated": animated, "neutral": neutral, "lin": lin})
         self._deform: list[_DeformCoord] | None = None
         self._neutral_affine: list[tuple[np.ndarray, np.ndarray]] | None = None
@@ -116,7 +126,17 @@ class _Plan:
                                for m, d in zip(model.meshes, self.inst)]
 
     def deform(self, amp: np.ndarray) -> list[np.ndarray]:
-        """One frame: amp (1, N_CHANNELS + 1) → per mesh instance (N, 3) float32 Face-frame points."""
+        """One frame: amp (1, N_CHANNELS + 1) → per mesh instance (N, 3) float32 Face-frame points (quiet:
+        points beyond the float32 range are a ValidationError, issue #29)."""
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+            out = self._deform_frame(amp)
+            bad = [m.name for m, p in zip(self.model.meshes, out) if not np.isfinite(p.sum(dtype=np.float64))]
+        if bad:
+            raise ValidationError(f"the points of mesh {bad[0]} leave the float32 range (the FAP values are too "
+                                  f"large for this model's tables; D10: no non-finite number)", self.model.source)
+        return out
+
+    def _deform_frame(self, amp: np.ndarray) -> list[np.ndarray]:
         model = self.model
         if self._deform is None:
             self._deform = [_DeformCoord(cp, model.targets[c]) for c, cp in enumerate(self.coords)]
@@ -242,11 +262,36 @@ class _Plan:
                 else:
                     np.matmul(w[:, tj], dense, out=view)
 
+    def check_output(self, t: int, exact: bool) -> None:
+        """Refuse (LimitError, before allocating) a chunk of ``t`` frames whose points (T × N × 12 bytes per
+        mesh instance) and weights (T × targets × 8 bytes, twice) exceed the memory budget (issue #29)."""
+        points = sum(self.coords[m.coord].neutral.shape[0] for m in self.model.meshes)
+        targets = sum(cp.n_t for cp in self.coords)
+        need = t * (points * FRAME_POINT_BYTES + targets * 16)
+        limits = self.model.options.get("limits") or default_limits()
+        if need > limits.memory_budget:
+            raise LimitError(f"decoding {t} frames of {points} points ({len(self.model.meshes)} mesh instances) and "
+                             f"{targets} morph targets needs about {need} bytes, more than the memory budget of "
+                             f"{limits.memory_budget} bytes (Limits.memory_budget, MPEG4FA_MEMORY_BUDGET; decode "
+                             f"to .npz streams in chunks)", source=self.model.source)
+
     # ---------------------------------------------------------------- one chunk
     def run(self, amp: np.ndarray, frame_numbers: np.ndarray, times: np.ndarray, fps: float,
-            diags: list[Diagnostic], exact: bool = True, backend: str = "auto") -> Animation:
+            diags: list[Diagnostic], exact: bool = True, backend: str = "auto", source: str | None = None,
+            record_lines: np.ndarray | None = None) -> Animation:
         """Decode one chunk of channel amplitudes amp (T, N_CHANNELS + 1).  ``backend``: "kernel" (the compiled
-        kernel, :mod:`mpeg4fa.animate.kernel`), "numpy" (float32 GEMMs) or "auto" (the kernel when built)."""
+        kernel, :mod:`mpeg4fa.animate.kernel`), "numpy" (float32 GEMMs) or "auto" (the kernel when built).
+
+        Quiet (issue #29): points or transform fields that leave the float32/float64 range for extreme
+        values are a ValidationError at the frame's record (``source``, ``record_lines``), never a warning."""
+        self.check_output(amp.shape[0], exact)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+            anim = self._run(amp, frame_numbers, times, fps, diags, exact, backend)
+            _check_finite(anim, source or self.model.source, record_lines)
+        return anim
+
+    def _run(self, amp: np.ndarray, frame_numbers: np.ndarray, times: np.ndarray, fps: float,
+             diags: list[Diagnostic], exact: bool, backend: str) -> Animation:
         from . import kernel as _kernel
 
         use_kernel = _kernel.resolve(backend) == "kernel"
