@@ -421,7 +421,7 @@ def test_decoding_extreme_values_is_quiet(backend):
             decode(_extreme_model(1e300), st, backend=backend, range_check="lenient")
 
 
-def test_cli_turns_memory_error_into_one_line(monkeypatch, capsys):
+def test_cli_turns_memory_error_into_one_line(monkeypatch, capsys, tmp_path):
     import mpeg4fa.cli.info_cmd as info_cmd
     from mpeg4fa.cli import main
 
@@ -429,6 +429,8 @@ def test_cli_turns_memory_error_into_one_line(monkeypatch, capsys):
         raise MemoryError
 
     monkeypatch.setattr(info_cmd, "_fap_info", boom)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "x.fap").write_text("2.1 x 25 0\n")          # an input that exists: the failure is the memory
     assert main(["info", "x.fap"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: out of memory") and "Traceback" not in err

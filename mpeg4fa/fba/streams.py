@@ -11,6 +11,7 @@ bitstream's start code 0x000001BA (or the legacy 0x00000101), never by the file 
 from __future__ import annotations
 
 import os
+import stat
 from collections.abc import Iterator
 from typing import IO
 
@@ -26,6 +27,8 @@ def sniff(path: str | os.PathLike | IO[bytes]) -> bool:
     """True when ``path`` holds an FBA bitstream (its first 4 bytes are an FBA object start code)."""
     if isinstance(path, (str, os.PathLike)):
         try:
+            if not stat.S_ISREG(os.stat(path).st_mode):
+                return False       # a pipe (`decode <(cat x.fap)`): peeking would consume it; read as .fap text
             with open(path, "rb") as f:
                 head = f.read(4)
         except OSError as exc:
