@@ -34,18 +34,10 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from batch_corpus import checksums, make_stream  # noqa: E402
 from mpeg4fa.batch import DaskEngine, LocalEngine, SerialEngine, run_batch  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
+from _machine import cpu_model as cpu  # noqa: E402
 
 REAL = ROOT.parent / "shared" / "realdata"
-
-
-def cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown CPU"
 
 
 def load() -> str:

@@ -32,18 +32,10 @@ sys.path.insert(0, str(ROOT))
 from mpeg4fa import spec  # noqa: E402
 from mpeg4fa.fap import FapStream, read_fap  # noqa: E402
 from mpeg4fa.fba import _kernel, encode_fba, read_fba  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
+from _machine import cpu_model  # noqa: E402
 
 REALDATA = ROOT.parent / "shared" / "realdata"
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def timed(fn):

@@ -13,6 +13,7 @@ Run: ``python benchmarks/fuzz_hostile.py [--n N per reader] [--seconds S] [--see
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -20,16 +21,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mpeg4fa import _hostile as H  # noqa: E402
 from mpeg4fa.limits import Limits  # noqa: E402
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown CPU"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
+from _machine import cpu_model  # noqa: E402
 
 
 def main() -> int:

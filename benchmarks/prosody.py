@@ -28,6 +28,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from mpeg4fa.prosody import apply_prosody, from_phones, generate, load_personality, utterance_prosody  # noqa: E402
 from mpeg4fa.quality import lipsync_quality  # noqa: E402
 from mpeg4fa.speech.say import say  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
+from _machine import cpu_model as cpu  # noqa: E402
 
 AU_PER_DEG = math.pi / 180 * 1e5
 _ADJ = ["big", "purple", "open", "bright", "small", "happy", "quiet", "modern", "famous", "simple"]
@@ -42,17 +44,6 @@ def sentence(rng: random.Random) -> str:
     return rng.choice([f"The {a} {n} can {v} the {n2}.", f"Did {m} {v} the {a} {n}?",
                        f"{m}, please {v} my {a} {n}.", f"Maybe the {n} will {v} a {a2} {n2}, or not.",
                        f"Why would anybody {v} a {a} {n}?", f"We {v} the {n} every morning."])
-
-
-def cpu() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip() + f" ({os.cpu_count()} cores)"
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def statistics(n_sentences: int, seed: int = 22) -> dict:
@@ -215,7 +206,7 @@ def main() -> None:
           f"{'ok' if lo <= s['blink_rate'] <= hi else 'MISS'}")
     print(f"    planned {s['planned_rate']:.1f}/min: {s['speech_rate']:.1f}/min in speech "
           f"({100 * s['speech_share']:.0f} % of the time), {s['rest_rate']:.1f}/min in the pauses")
-    print(f"  axes               " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in s["axes"].items()))
+    print("  axes               " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in s["axes"].items()))
     print(f"  largest head FAP   {s['head_max_au']:.0f} AU = {s['head_max_au'] / AU_PER_DEG:.2f}°   goal ≤ 316200 AU, "
           f"≤ {pers['limits']['head']:g}°")
     c = s["closures"]

@@ -10,6 +10,7 @@ and the conversion speed.  Run: ``.venv/bin/python benchmarks/rigs.py`` (about 2
 from __future__ import annotations
 
 import subprocess
+import os
 import sys
 import tempfile
 import time
@@ -20,19 +21,11 @@ import numpy as np
 import mpeg4fa
 from mpeg4fa.fap import read_fap
 from mpeg4fa.rigs import curves_to_stream, effective_faps, load_rig, stream_to_curves
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
+from _machine import cpu_model as cpu  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL = ROOT.parent / "shared" / "realdata"
-
-
-def cpu() -> str:
-    try:
-        for ln in open("/proc/cpuinfo"):
-            if ln.startswith("model name"):
-                return ln.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown CPU"
 
 
 def covered_only(stream, rig):

@@ -32,6 +32,8 @@ from mpeg4fa.quality.alignment import boundary_errors, closure_recall  # noqa: E
 from mpeg4fa.speech import espeak, lipsync, load_phoneme_set  # noqa: E402
 from mpeg4fa.speech.audio import Audio, resample  # noqa: E402
 from mpeg4fa.speech.recognize import audio_timings, pocketsphinx_phones  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
+from _machine import cpu_model  # noqa: E402
 
 ENGLISH = [
     "Bob bought a big map of Memphis before the baby woke up.",
@@ -48,17 +50,6 @@ OTHER = {
     "ru": "Мой брат пил молоко и ел бублик в парке.",
     "pt": "Minha mãe comprou um bom pão e maçãs no mercado.",
 }
-
-
-def cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def to_audio(sp) -> Audio:

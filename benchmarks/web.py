@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 import io
-import platform
+import os
 import sys
 import time
 from pathlib import Path
@@ -23,16 +23,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import mpeg4fa  # noqa: E402
 from mpeg4fa.export import gltf  # noqa: E402
 from mpeg4fa.web import ERROR_GOAL_MM, web_profile  # noqa: E402
-
-
-def cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
+from _machine import cpu_model as cpu  # noqa: E402
 
 
 def demo_stream():
