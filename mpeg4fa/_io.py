@@ -95,6 +95,20 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
         raise
 
 
+def json_default(o: object) -> object:
+    """``json.dumps(default=...)`` for numpy scalars and arrays (anything else as its str): the one JSON form of
+    the CLI's ``--json`` and of the batch reports."""
+    import numpy as np
+
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
+
 def read_text_lenient(path: str | os.PathLike) -> str:
     """A text file's content: UTF-8 (a BOM skipped) or, when it is not valid UTF-8, Latin-1, so that no byte
     of an old file (CANDIDE comments, Xface names) is lost."""

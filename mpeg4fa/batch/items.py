@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import atomic_open
+from .._io import atomic_open, json_default
 from ..errors import ValidationError
 from .tasks import cached
 
@@ -26,14 +26,7 @@ from .tasks import cached
 MAX_WARNINGS = 50
 
 
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)
+_json_default = json_default
 
 
 def _finite(o: Any) -> Any:

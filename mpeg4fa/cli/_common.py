@@ -8,21 +8,15 @@ from collections.abc import Iterable, Iterator
 from typing import Any, TypeVar
 
 import click
-import numpy as np
+
+from .._io import json_default
 
 T = TypeVar("T")
 
 json_option = click.option("--json", "as_json", is_flag=True, help="Print machine-readable JSON.")
 
 
-def _default(o: Any) -> Any:
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)
+_default = json_default
 
 
 def echo_json(data: Any) -> None:
