@@ -31,3 +31,19 @@ def data_path(name: str) -> Path:
         return found
     paths = getattr(found, "_paths", None)  # a namespace package (no __init__.py): importlib's MultiplexedPath
     return Path(paths[0]) if paths else Path(str(found))
+
+
+def built_libraries(module_file: str, stem: str) -> list[Path]:
+    """The compiled ctypes libraries ``stem*.so`` (or .pyd/.dylib) for the module at ``module_file``: next to it
+    (the installed package), else in an installed copy of mpeg4fa on sys.path (a source checkout run beside
+    its installed wheel)."""
+    import sys
+
+    here = Path(module_file).resolve().parent
+    sub = here.relative_to(Path(__file__).resolve().parent)          # e.g. animate, fba
+    dirs = [here] + [Path(p) / "mpeg4fa" / sub for p in sys.path if p and "site-packages" in p]
+    out: list[Path] = []
+    for d in dirs:
+        for ext in (".so", ".pyd", ".dylib"):
+            out += sorted(d.glob(f"{stem}*{ext}"))
+    return out

@@ -408,22 +408,16 @@ def _external_result(res: CaseResult, case: ConformanceCase, rc: int, text: str,
             res.status, res.message = "fail", "exit status 0; expected an error"
         elif out.exists():
             res.status, res.message = "fail", "an output file was written although decoding failed"
-        elif "line" in want:
-            pat = re.escape(str(want.get("file", ""))) + rf":{want['line']}:{want.get('column', '')}"
-            if re.search(pat + r"(\D|$)", text):
+        elif "line" in want or "byte_offset" in want:   # file:LINE:COL, or file:@OFFSET for binary inputs
+            if "line" in want:
+                where, shown = f":{want['line']}:{want.get('column', '')}", f":{want['line']}:{want.get('column')}"
+            else:
+                where = shown = f":@{want['byte_offset']}"
+            if re.search(re.escape(str(want.get("file", ""))) + re.escape(where) + r"(\D|$)", text):
                 res.status = "pass"
             else:
                 first = next((ln for ln in text.splitlines() if ln.strip()), "")
-                res.status, res.message = "fail", f"no '{want.get('file')}:{want['line']}:{want.get('column')}' " \
-                                                  f"in the output: {first[:160]}"
-        elif "byte_offset" in want:      # binary inputs (FBA bitstreams): file:@OFFSET
-            pat = re.escape(str(want.get("file", ""))) + rf":@{want['byte_offset']}"
-            if re.search(pat + r"(\D|$)", text):
-                res.status = "pass"
-            else:
-                first = next((ln for ln in text.splitlines() if ln.strip()), "")
-                res.status, res.message = "fail", f"no '{want.get('file')}:@{want['byte_offset']}' in the " \
-                                                  f"output: {first[:160]}"
+                res.status, res.message = "fail", f"no '{want.get('file')}{shown}' in the output: {first[:160]}"
         else:
             res.status = "pass"
         return

@@ -18,8 +18,14 @@ from test_fba_codec import _example_bits, to_bytes
 EXE = str(Path(sys.executable).with_name("mpeg4fa"))
 
 
-def run(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([EXE, *args], capture_output=True, text=True, timeout=120)
+def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([EXE, *args], capture_output=True, text=True, timeout=120, cwd=cwd)
+
+
+def ok(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    r = run(*args, cwd=cwd)
+    assert r.returncode == 0, r.stderr
+    return r
 
 
 def test_convert_both_ways_and_info(realdata, tmp_path):
@@ -112,42 +118,19 @@ def test_say_writes_fba_and_wav(tmp_path):
 
 def test_every_stream_reader_takes_a_bitstream(tmp_path):
     """retarget, web and batch read FBA bitstreams like .fap files (recognised by the start code)."""
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    cli = Path(sys.executable).with_name("mpeg4fa")
-    src = tmp_path / "t.txt"
-    src.write_text("_ 0 0.1\nm 0.1 0.2\nA: 0.2 0.5\np 0.5 0.58\n")
-
-    def run(*args):
-        r = subprocess.run([str(cli), *map(str, args)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
-        assert r.returncode == 0, r.stderr
-        return r
-
-    run("lipsync", src, "-o", "s.fba")
+    (tmp_path / "t.txt").write_text("_ 0 0.1\nm 0.1 0.2\nA: 0.2 0.5\np 0.5 0.58\n")
+    ok("lipsync", "t.txt", "-o", "s.fba", cwd=tmp_path)
     assert (tmp_path / "s.fba").read_bytes()[:4] == b"\x00\x00\x01\xba"
-    run("retarget", "s.fba", "-o", "s.csv", "--to", "arkit")
+    ok("retarget", "s.fba", "-o", "s.csv", "--to", "arkit", cwd=tmp_path)
     assert (tmp_path / "s.csv").read_text().startswith("Timecode")
-    run("batch", "convert", "s.fba", "--out", "out", "-q")
+    ok("batch", "convert", "s.fba", "--out", "out", "-q", cwd=tmp_path)
     assert list((tmp_path / "out").glob("s.*"))
 
 
 def test_batch_retarget_equals_retarget_alone(tmp_path):
     """``mpeg4fa batch retarget`` (the sixth batch task) writes the same bytes as ``mpeg4fa retarget``."""
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    cli = Path(sys.executable).with_name("mpeg4fa")
     (tmp_path / "t.txt").write_text("_ 0 0.1\nm 0.1 0.2\nA: 0.2 0.5\np 0.5 0.58\n")
-
-    def run(*args):
-        r = subprocess.run([str(cli), *map(str, args)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
-        assert r.returncode == 0, r.stderr
-        return r
-
-    run("lipsync", "t.txt", "-o", "s.fap")
-    run("retarget", "s.fap", "-o", "alone.json", "--to", "oculus")
-    run("batch", "retarget", "s.fap", "--out", "out", "--to", "oculus", "-q")
+    ok("lipsync", "t.txt", "-o", "s.fap", cwd=tmp_path)
+    ok("retarget", "s.fap", "-o", "alone.json", "--to", "oculus", cwd=tmp_path)
+    ok("batch", "retarget", "s.fap", "--out", "out", "--to", "oculus", "-q", cwd=tmp_path)
     assert (tmp_path / "out" / "s.json").read_bytes() == (tmp_path / "alone.json").read_bytes()

@@ -26,21 +26,8 @@ from test_export_gltf import evaluate, load, validate
 
 MPEG4FA = str(Path(sys.executable).with_name("mpeg4fa"))
 
-#: "Hello, welcome." phoneme timings (the demo's fallback, so that no espeak-ng is needed).
-TIMINGS = """_ 0.00 0.10
-h 0.10 0.16
-@ 0.16 0.22
-l 0.22 0.29
-oU 0.29 0.45
-_ 0.45 0.60
-w 0.60 0.68
-E 0.68 0.78
-l 0.78 0.84
-k 0.84 0.92
-V 0.92 0.99
-m 0.99 1.10
-_ 1.10 1.40
-"""
+#: "Hello, welcome." phoneme timings: the demo's fallback (so that no espeak-ng is needed).
+from mpeg4fa.cli.demo_cmd import FALLBACK_TIMINGS as TIMINGS  # noqa: E402
 
 
 def demo_stream(repeat: int = 1):

@@ -13,12 +13,13 @@ from __future__ import annotations
 
 import ctypes
 import os
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .._data import built_libraries
 
 #: must equal MPEG4FA_FILL_VERSION in _fill.c (a stale build is not used)
 KERNEL_VERSION = 8
@@ -40,14 +41,8 @@ if hasattr(os, "register_at_fork"):
 
 
 def _candidates() -> list[Path]:
-    """Where the built library may be: next to this module (installed package), else in an installed copy of
-    mpeg4fa on sys.path (running from a source checkout whose wheel is installed in the venv)."""
-    here = Path(__file__).resolve().parent
-    dirs = [here] + [Path(p) / "mpeg4fa" / "animate" for p in sys.path if p and "site-packages" in p]
-    out = []
-    for d in dirs:
-        out += sorted(d.glob("_fill*.so")) + sorted(d.glob("_fill*.pyd")) + sorted(d.glob("_fill*.dylib"))
-    return out
+    """Where the built library may be (:func:`mpeg4fa._data.built_libraries`)."""
+    return built_libraries(__file__, "_fill")
 
 
 def load() -> Any:

@@ -266,11 +266,10 @@ def parse_fap(text: str | bytes, source: str = "<string>", *, lenient: bool = Fa
     _options(lenient, range_check, v20_divisor)
     if isinstance(text, (bytes, bytearray, memoryview)):
         data = bytes(text)
-        _refuse_binary(data[:4096], source)
         codec = _prepare(data)[1]
     else:
         data, codec = text.encode("utf-8", "surrogatepass"), "utf-8"
-        _refuse_binary(data[:4096], source)
+    _refuse_binary(data[:4096], source)
     ctx = Context(source, lenient=lenient, range_check=range_check, force_slow=_force_slow)
     return _read_all(io.BytesIO(data), codec, ctx, v20_divisor, limits or default_limits())
 

@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import ctypes
 import os
-import sys
 from pathlib import Path
 from typing import Any
+
+from .._data import built_libraries
 
 KERNEL_VERSION = 2
 _lib: Any = None
@@ -16,12 +17,8 @@ _error: str | None = None
 
 
 def _candidates() -> list[Path]:
-    here = Path(__file__).resolve().parent
-    dirs = [here] + [Path(p) / "mpeg4fa" / "fba" for p in sys.path if p and "site-packages" in p]
-    out: list[Path] = []
-    for d in dirs:
-        out += sorted(d.glob("_arith*.so")) + sorted(d.glob("_arith*.pyd")) + sorted(d.glob("_arith*.dylib"))
-    return out
+    """Where the built library may be (:func:`mpeg4fa._data.built_libraries`)."""
+    return built_libraries(__file__, "_arith")
 
 
 def load() -> Any:

@@ -16,7 +16,7 @@ but not its nodes.  PROTO bodies are kept as they are.
 from __future__ import annotations
 
 from . import ndt as _ndt
-from .nodes import Node, Scene
+from .nodes import Node, Scene, walk_distinct
 
 
 def _copy_graph(roots: list[Node]) -> tuple[list[Node], dict[int, Node]]:
@@ -41,21 +41,6 @@ def _copy_graph(roots: list[Node]) -> tuple[list[Node], dict[int, Node]]:
             elif isinstance(v, list) and v and isinstance(v[0], Node):
                 c.fields[k] = [memo[id(x)] if isinstance(x, Node) else x for x in v]
     return [memo[id(r)] for r in roots], memo
-
-
-def _walk(roots: list[Node]) -> list[Node]:
-    """Distinct nodes in first-visit depth-first document order."""
-    seen: set[int] = set()
-    out: list[Node] = []
-    stack = list(reversed(roots))
-    while stack:
-        n = stack.pop()
-        if id(n) in seen:
-            continue
-        seen.add(id(n))
-        out.append(n)
-        stack.extend(reversed(list(n.children())))
-    return out
 
 
 def _fresh_name(base: str, taken: set[str]) -> str:
@@ -108,12 +93,12 @@ def to_bifs(scene: Scene, format: str | None = None) -> Scene:
     """
     fmt = format or scene.format
     roots, memo = _copy_graph(list(scene.roots))
-    nodes = _walk(roots)
+    nodes = walk_distinct(roots)
     taken = {n.def_name for n in nodes if n.def_name} | set(scene.defs)
     wrapped = _wrap_geometry(nodes, taken)
     # the first Shape (document order) whose geometry is each IndexedFaceSet
     shape_of: dict[int, Node] = {}
-    for n in _walk(roots):
+    for n in walk_distinct(roots):
         g = n.fields.get("geometry") if n.type == "Shape" and n.proto is None else None
         if isinstance(g, Node) and id(g) not in shape_of:
             shape_of[id(g)] = n

@@ -195,3 +195,19 @@ class Scene:
                 seen.add(id(n))
                 out.append(n)
         return out
+
+
+def walk_distinct(roots: list[Node]) -> list[Node]:
+    """Each node reachable from ``roots`` once, in first-visit depth-first document order (a shared subtree is
+    not walked again, so instancing costs nothing here)."""
+    seen: set[int] = set()
+    out: list[Node] = []
+    stack = list(reversed(roots))
+    while stack:
+        n = stack.pop()
+        if id(n) in seen:
+            continue
+        seen.add(id(n))
+        out.append(n)
+        stack.extend(reversed(list(n.children())))
+    return out

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from .graph import expand_protos
-from .nodes import Node, Scene
+from .nodes import Node, Scene, walk_distinct
 
 
 def _pos(n: Node) -> str | None:
@@ -26,19 +26,8 @@ def face_count(coord_index: np.ndarray) -> int:
 
 
 def distinct_nodes(scene: Scene) -> list[Node]:
-    """Each node reachable from the roots once, in first-visit depth-first order (a shared subtree is not
-    walked again, so instancing costs nothing here)."""
-    seen: set[int] = set()
-    out: list[Node] = []
-    stack = list(reversed(scene.roots))
-    while stack:
-        n = stack.pop()
-        if id(n) in seen:
-            continue
-        seen.add(id(n))
-        out.append(n)
-        stack.extend(reversed(list(n.children())))
-    return out
+    """Each node reachable from the scene's roots once (:func:`~mpeg4fa.scene.nodes.walk_distinct`)."""
+    return walk_distinct(scene.roots)
 
 
 def summary(scene: Scene) -> dict[str, Any]:
