@@ -27,7 +27,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "validate": ("mpeg4fa.cli.validate_cmd", "validate", "Check a face model (and a stream) for problems."),
     "author": ("mpeg4fa.cli.author_cmd", "author", "Make FaceDefTables for a mesh with feature points."),
     "simplify": ("mpeg4fa.cli.author_cmd", "simplify", "Decimate a face model, keeping its tables valid."),
-    "lipsync": ("mpeg4fa.cli.speech_cmd", "lipsync", "Phoneme timings -> low-level FAP stream."),
+    "lipsync": ("mpeg4fa.cli.speech_cmd", "lipsync", "Phoneme timings or speech audio -> low-level FAP stream."),
     "say": ("mpeg4fa.cli.speech_cmd", "say", "Text -> speech + talking face video."),
     "quality": ("mpeg4fa.cli.speech_cmd", "quality", "Lip-sync quality measures of a FAP stream."),
     "prosody": ("mpeg4fa.cli.prosody_cmd", "prosody", "Visual prosody: head nods, brows, blinks from speech."),
@@ -36,7 +36,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "demo": ("mpeg4fa.cli.demo_cmd", "demo", "Run the whole pipeline on the default model."),
     "retarget": ("mpeg4fa.cli.retarget_cmd", "retarget", "FAP streams <-> ARKit, Oculus visemes, Rhubarb cues."),
     "web": ("mpeg4fa.cli.web_cmd", "web", "A web page that plays a FAP stream on the face with its sound."),
-    "batch": ("mpeg4fa.cli.batch_cmd", "batch", "Run decode/render/quality/convert/validate over a corpus."),
+    "batch": ("mpeg4fa.cli.batch_cmd", "batch", "Run decode/render/quality/convert/validate/retarget over a corpus."),
 }
 
 
