@@ -32,6 +32,9 @@ class Mpeg4faError(Exception):
     a file suffix or a slash) is printed the same way (:meth:`split`).
     """
 
+    source: str | None
+    byte_offset: int | None
+
     def __init__(self, *args: object, source: str | None = None, byte_offset: int | None = None) -> None:
         super().__init__(*args)
         if source is not None:
@@ -100,7 +103,7 @@ class ParseError(Mpeg4faError, ValueError):
             return f"{self.source}:{self.lineno}:{self.colno or 1}"
         if self.byte_offset is not None:
             return f"{self.source}:@{self.byte_offset}"
-        return self.source
+        return self.source or ""
 
     def __str__(self) -> str:
         head = f"{self.location()}: {self.msg}"

@@ -65,7 +65,7 @@ class LocalEngine:
     def __init__(self, workers: int | None = None, max_crashes: int = 3) -> None:
         self.workers = int(workers or cpu_count())
         self.max_crashes = max_crashes
-        self._pool = None
+        self._pool: Any = None   # a ProcessPoolExecutor while started
 
     def _new_pool(self):
         import multiprocessing as mp
@@ -135,8 +135,8 @@ class DaskEngine:
         self.address = address
         self.connect_timeout = connect_timeout
         self.workers = int(workers or cpu_count())
-        self.cluster = None
-        self.client = None
+        self.cluster: Any = None   # a distributed.LocalCluster (dask is imported lazily)
+        self.client: Any = None    # a distributed.Client
         self._given = client   # a distributed.Client the caller owns (not closed here)
 
     def __enter__(self) -> DaskEngine:

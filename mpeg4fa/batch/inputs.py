@@ -114,12 +114,11 @@ def expand(inputs: list[str], *, manifests: bool = True) -> list[dict[str, Any]]
 def _sibling_timings(path: str, pattern: str | None) -> str | None:
     p = Path(path)
     if pattern:
-        cand = pattern.replace("{stem}", p.stem).replace("{name}", p.name).replace("{dir}", str(p.parent))
-        return cand
+        return pattern.replace("{stem}", p.stem).replace("{name}", p.name).replace("{dir}", str(p.parent))
     for suf in TIMING_SUFFIXES:
-        cand = p.with_suffix(suf)
-        if cand.is_file():
-            return str(cand)
+        sibling = p.with_suffix(suf)
+        if sibling.is_file():
+            return str(sibling)
     return None
 
 

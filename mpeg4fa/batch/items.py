@@ -240,7 +240,8 @@ def validate_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     from ..validate import validate
 
     path = item["path"]
-    kw = dict(select=o.get("select"), ignore=o.get("ignore"), motion=not o.get("no_motion"), face=o.get("face"))
+    kw: dict[str, Any] = dict(select=o.get("select"), ignore=o.get("ignore"), motion=not o.get("no_motion"),
+                              face=o.get("face"))
     figures: dict[str, Any] = {}
     if Path(path).suffix.lower() in _SCENE_SUFFIXES:
         findings = validate(path, **kw)

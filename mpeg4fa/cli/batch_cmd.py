@@ -98,7 +98,7 @@ class _Bar:
     def __init__(self, task: str, enabled: bool, quiet: bool) -> None:
         self.task, self.quiet = task, quiet
         self.enabled = enabled and not quiet and sys.stderr.isatty()
-        self.progress = None
+        self.progress: Any = None   # a rich Progress while shown
         self.failed = 0
 
     def __enter__(self) -> _Bar:
@@ -156,9 +156,9 @@ def _run(task_name: str, **kw: Any) -> None:
                             base=common["base"],
                             on_start=bar.start, on_item=bar.item)
     except KeyboardInterrupt as exc:
-        res = getattr(exc, "batch_result", None)
-        if res is not None:
-            click.echo(res.summary(), err=True)
+        partial = getattr(exc, "batch_result", None)
+        if partial is not None:
+            click.echo(partial.summary(), err=True)
         click.echo("interrupted: the manifest keeps every finished item; run the same command to resume",
                    err=True)
         raise click.exceptions.Exit(130) from None

@@ -79,7 +79,7 @@ def formats(as_json: bool) -> None:
     """List the export formats (name, suffixes, description); `--format NAME` picks one."""
     from ..export import FORMATS
 
-    rows = [{"name": f.name, "suffixes": list(f.suffixes), "sequence": f.sequence, "module": f.module,
+    rows: list[dict[str, Any]] = [{"name": f.name, "suffixes": list(f.suffixes), "sequence": f.sequence, "module": f.module,
              "description": f.description} for f in FORMATS.values()]
     if as_json:
         echo_json(rows)

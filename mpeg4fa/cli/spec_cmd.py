@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import click
 
@@ -77,7 +78,7 @@ def spec_expression(number: int, as_json: bool) -> None:
 @json_option
 def spec_list(table: str, as_json: bool) -> None:
     """List a whole table."""
-    rows = {"faps": S.faps, "fps": S.feature_points, "visemes": S.visemes, "expressions": S.expressions,
+    rows: Any = {"faps": S.faps, "fps": S.feature_points, "visemes": S.visemes, "expressions": S.expressions,
             "groups": S.fap_groups}[table]()
     if as_json:
         echo_json([_row(r) for r in rows])

@@ -255,9 +255,9 @@ def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets:
             trans = np.asarray(tr.translation, np.float64) + c
             rot = quat_continuous(quat_normalize(quat_mul(quat_normalize(tr.rotation), sr[None])))
             scale = np.asarray(tr.scale, np.float64)
-            a = add_node(G.Node(name=tr_names[i], translation=[float(v) for v in np.float32(trans[0])],
-                                rotation=[float(v) for v in np.float32(rot[0])],
-                                scale=[float(v) for v in np.float32(scale[0])], children=[]),
+            a = add_node(G.Node(name=tr_names[i], translation=np.asarray(trans[0], np.float32).tolist(),
+                                rotation=np.asarray(rot[0], np.float32).tolist(),
+                                scale=np.asarray(scale[0], np.float32).tolist(), children=[]),
                          attach[tr.parent])
             for path, vals, kind in (("translation", trans, "VEC3"), ("rotation", rot, "VEC4"),
                                      ("scale", scale, "VEC3")):
@@ -266,8 +266,8 @@ def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets:
             if np.any(c != 0) or abs(sr[3]) < 1.0:
                 inv = quat_conj(sr)
                 r_inv = quat_to_matrix(inv)
-                b = add_node(G.Node(name=tr_names[i] + "_pivot", rotation=[float(v) for v in np.float32(inv)],
-                                    translation=[float(v) for v in np.float32(-(r_inv @ c))], children=[]), a)
+                b = add_node(G.Node(name=tr_names[i] + "_pivot", rotation=np.asarray(inv, np.float32).tolist(),
+                                    translation=np.asarray(-(r_inv @ c), np.float32).tolist(), children=[]), a)
                 attach[i] = b
             else:
                 attach[i] = a
@@ -287,6 +287,7 @@ def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets:
         if coord_targets is not None and mesh.coord in coord_targets and mesh.coord not in coord_cache:
             coord_cache[mesh.coord] = tuple(coord_targets[mesh.coord][:4])
         if mesh.coord not in coord_cache:
+            names: list[str] | None
             names, idx, dls, w = exact_targets(anim.coords[mesh.coord], np.float32)
             if max_targets is not None and len(names) > max_targets:
                 n_all = len(names)
@@ -311,7 +312,7 @@ def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets:
 
     # 3. Meshes.
     mat_index: dict[tuple, int] = {}
-    shared_pos: dict[int, tuple[int, list[int]]] = {}
+    shared_pos: dict[int, tuple[int, list[dict], int | None]] = {}   # coord -> POSITION, targets, NORMAL
     mesh_key: dict[tuple, int] = {}
     weights_acc: dict[int, int] = {}
 
@@ -392,8 +393,8 @@ def build(animation: Any, *, audio: Any = None, bake: bool = False, max_targets:
                 nrm = blob.accessor(_normals(neutral, faces), "VEC3", ARRAY_BUFFER, name=f"coord{mesh.coord}.NORMAL")
                 extra = (coord_targets or {}).get(mesh.coord)
                 if extra is not None and len(extra) > 5 and extra[5] is not None:
-                    for t, a in zip(tgs, blob.targets(n, extra[4], extra[5], [f"{x}.NORMAL" for x in names])):
-                        t["NORMAL"] = a
+                    for tg, acc in zip(tgs, blob.targets(n, extra[4], extra[5], [f"{x}.NORMAL" for x in names])):
+                        tg["NORMAL"] = acc
             shared_pos[mesh.coord] = (pos, tgs, nrm)
         pos, tgs, nrm = shared_pos[mesh.coord]
         key = (mesh.coord, np.asarray(mesh.faces).tobytes(), mesh_color(mesh),

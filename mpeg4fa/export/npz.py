@@ -92,7 +92,7 @@ def write(animation: Any, path: str | Path, *, compress: bool = False, **options
                 if total is not None and n_meshes:
                     direct = _open(zf, "points_000.npy")
                     m0 = first.meshes[0]
-                    _header(direct, (total,) + m0.points.shape[1:], np.float32)
+                    _header(direct, (total,) + m0.points.shape[1:], np.dtype(np.float32))
                 chunk: Animation | None = first
                 while chunk is not None:
                     if len(chunk.meshes) != n_meshes:
@@ -105,9 +105,9 @@ def write(animation: Any, path: str | Path, *, compress: bool = False, **options
                         if data.shape[1:] != first.meshes[k].points.shape[1:]:
                             raise ExportError(f"{path}: mesh {k} changes its point count between chunks")
                         if k == 0 and direct is not None:
-                            direct.write(memoryview(data).cast("B"))
+                            direct.write(data.data.cast("B"))
                         else:
-                            spool_files[k].write(memoryview(data).cast("B"))
+                            spool_files[k].write(data.data.cast("B"))
                     chunk = next(it, None)
                 if total is not None and written != total:
                     raise ExportError(f"{path}: expected {total} frames, got {written}")
@@ -119,7 +119,7 @@ def write(animation: Any, path: str | Path, *, compress: bool = False, **options
                     f = spool_files[k]
                     f.seek(0)
                     with _open(zf, f"points_{k:03d}.npy") as out:
-                        _header(out, (written,) + m.points.shape[1:], np.float32)
+                        _header(out, (written,) + m.points.shape[1:], np.dtype(np.float32))
                         while True:
                             buf = f.read(1 << 24)
                             if not buf:

@@ -25,7 +25,8 @@ def describe(stream: FapStream | Iterable[FapStream]) -> dict:
     """
     chunks = [stream] if isinstance(stream, FapStream) else stream
     T = 0
-    first = last = None
+    first: int | None = None
+    last: int | None = None
     count = np.zeros(68, np.int64)
     vmin = np.full(68, np.inf)
     vmax = np.full(68, -np.inf)
@@ -62,6 +63,10 @@ def describe(stream: FapStream | Iterable[FapStream]) -> dict:
             "fap": f.id, "name": f.name, "units": f.units, "group": f.group, "group_name": groups[f.group],
             "frames": int(count[col]), "min": float(vmin[col]), "max": float(vmax[col]),
         })
+    if first is not None and last is not None:
+        duration, gaps = float((last + 1) / head.fps), int((last - first + 1) - T)
+    else:
+        duration, gaps = 0.0, 0
     return {
         "source": head.source,
         "version": head.version,
@@ -70,8 +75,8 @@ def describe(stream: FapStream | Iterable[FapStream]) -> dict:
         "frames": T,
         "first_frame": first,
         "last_frame": last,
-        "duration": float((last + 1) / head.fps) if T else 0.0,
-        "gaps": int((last - first + 1) - T) if T else 0,
+        "duration": duration,
+        "gaps": gaps,
         "active_faps": active,
         "fap1_frames": fap1,
         "fap2_frames": fap2,

@@ -81,7 +81,7 @@ class FapStream:
 
         lines = None
         if all(p.record_lines is not None for p in parts):
-            lines = np.concatenate([p.record_lines for p in parts])  # type: ignore[misc]
+            lines = np.concatenate([p.record_lines for p in parts])
         return cls(fps=first.fps, frame_numbers=cat("frame_numbers"), mask=cat("mask"), values=cat("values"),
                    viseme=cat("viseme"), expression=cat("expression"), name=first.name, version=first.version,
                    source=first.source, record_lines=lines, warnings=[w for p in parts for w in p.warnings])

@@ -112,8 +112,8 @@ def format_fap(stream: FapStream) -> str:
     else:
         uniq, inv = np.unique(np.packbits(mask, axis=1), axis=0, return_inverse=True)
         inv = inv.reshape(-1)
-    lines: list[str | None] = [None] * T
-    masks: list[str | None] = [None] * T
+    lines: list[str] = [""] * T    # every row belongs to exactly one mask group below
+    masks: list[str] = [""] * T
     for g in range(uniq.shape[0]):
         rows = np.flatnonzero(inv == g)
         m = mask[rows[0]]  # rows of group g share this mask
@@ -131,8 +131,8 @@ def format_fap(stream: FapStream) -> str:
             lines[r] = " ".join(map(str, h)) + (" " + bdy if bdy else "") + "\n"
     for mline, vline in zip(masks, lines):
         out.append(mline)
-        out.append(vline)  # type: ignore[arg-type]
-    return "".join(out)  # type: ignore[arg-type]
+        out.append(vline)
+    return "".join(out)
 
 
 def write_fap(stream: FapStream, path: str | os.PathLike) -> None:

@@ -153,7 +153,7 @@ def decode_segment(rd: BitReader, models: list, syms: list) -> None:
     rd.pos = pos - REWIND
 
 
-_BITS = {}
+_BITS: dict = {}
 
 
 def _bits(v: int, k: int) -> bytes:

@@ -408,7 +408,7 @@ def _block(dec: _Decoder, rows: list, range_check: str) -> FapStream:
         msg = C.range_message(c + 1, float(vals[i, c]), range_check)[1]  # type: ignore[index]
         raise dec.error(f"plane at frame {int(fn[i])}: {msg}", rows[i][5])
     acc = C.RangeWarnings(dec.src)
-    for c in np.flatnonzero(warn.any(axis=0)):
+    for c in np.flatnonzero(warn.any(axis=0)).tolist():
         r = np.flatnonzero(warn[:, c])
         i = int(r[0])
         msg = C.range_message(int(c) + 1, float(vals[i, c]), range_check)[1]  # type: ignore[index]

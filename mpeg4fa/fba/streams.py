@@ -35,7 +35,7 @@ def sniff(path: str | os.PathLike | IO[bytes]) -> bool:
             raise ParseError(f"cannot read: {exc.strerror or exc}", source=os.fspath(path)) from None
         return is_fba(head)
     if hasattr(path, "peek"):
-        return is_fba(path.peek(4)[:4])  # type: ignore[union-attr]
+        return is_fba(path.peek(4)[:4])
     if hasattr(path, "seek") and hasattr(path, "tell"):
         pos = path.tell()
         head = path.read(4)

@@ -148,7 +148,7 @@ def import_candide(source: str | Path | Wfm, *, shape: dict[str, float] | None =
             if spec.fap(fap_id).direction is None:
                 report.notes.append(f"unit {unit.name!r} (FAP {fap_id}) is a rotation: not imported")
                 continue
-            sides = [(fap_id, None)]
+            sides: list[tuple[int, int | None]] = [(fap_id, None)]
         elif unit.name in AU_TO_FAP:
             left, right = AU_TO_FAP[unit.name]
             sides = [(left, None)] if right is None else [(left, +1), (right, -1)]
@@ -168,7 +168,7 @@ def import_candide(source: str | Path | Wfm, *, shape: dict[str, float] | None =
     tables = []
     for fap_id in sorted(halves):
         f = spec.fap(fap_id)
-        bound = int(f.max_intra * f.quant_step)
+        bound = int(f.documented_range[1])       # B·QP (D10)
         h = halves[fap_id]
         borders = ([-bound] if "neg" in h else []) + [0] + ([bound] if "pos" in h else [])
         idx = np.unique(np.concatenate([h[k][0] for k in h]))

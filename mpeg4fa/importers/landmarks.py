@@ -125,7 +125,7 @@ def load_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     if not p.is_file():
         raise ValidationError(f"{p}: no such mesh file")
     try:
-        mesh = trimesh.load(str(p), process=False, maintain_order=True, force="mesh")
+        mesh: Any = trimesh.load(str(p), process=False, maintain_order=True, force="mesh")
     except Exception as exc:  # trimesh raises many types on bad files
         raise ParseError(f"cannot read the mesh: {exc}", source=str(p)) from None
     V = np.asarray(mesh.vertices, float)

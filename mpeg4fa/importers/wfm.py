@@ -15,6 +15,7 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -115,7 +116,7 @@ class _Lines:
 def parse_wfm(text: str, source: str = "<wfm>") -> Wfm:
     """Parse a CANDIDE ``.wfm`` text (see the module docstring)."""
     L = _Lines(text, source)
-    sections: dict[str, object] = {}
+    sections: dict[str, Any] = {}  # heterogeneous: vertex array, face rows, units, raw blocks
     comments: list[str] = []
     while L.i < len(L.lines):
         raw = L.lines[L.i].strip()

@@ -25,6 +25,7 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +33,9 @@ from .. import spec
 from .._io import read_text_lenient
 from ..errors import ParseError, ValidationError
 from ._scene import MeshPart, MeshTable, face_scene
+
+if TYPE_CHECKING:
+    from ..scene.nodes import Scene
 
 INFLUENCE_TYPES = ("RaisedCosInfluenceSph", "RaisedCosInfluenceWaveX", "RaisedCosInfluenceWaveY")
 
@@ -169,7 +173,7 @@ def load_submeshes(path: Path, fmt: str) -> list[tuple[np.ndarray, np.ndarray]]:
     if fmt.lower() == "obj" or path.suffix.lower() == ".obj":
         import trimesh
 
-        loaded = trimesh.load(str(path), process=False, maintain_order=True, force="scene", group_material=False)
+        loaded: Any = trimesh.load(str(path), process=False, maintain_order=True, force="scene", group_material=False)
         return [(np.asarray(g.vertices, float), np.asarray(g.faces, np.int64)) for g in loaded.geometry.values()]
     from ..model.facemodel import triangulate
     from ..scene import load
@@ -203,7 +207,7 @@ def influence_weights(V: np.ndarray, centre: np.ndarray, region: np.ndarray, kin
 class XfaceImport:
     """What :func:`import_xface` built: the scene plus everything :func:`residual` needs."""
 
-    scene: object
+    scene: Scene
     parts: list[MeshPart]
     fdp: XfaceFdp
     part_of: dict[str, int]
@@ -246,7 +250,7 @@ def import_xface(fdp_path: str | Path, mesh_path: str | Path | None = None) -> X
             region = np.unique(np.append(p.region, p.index))
             w = influence_weights(V, V[p.index], region, inf.type) * inf.weight
             f = spec.fap(inf.fap)
-            L = int(f.max_intra * f.quant_step)
+            L = int(f.documented_range[1])       # B·QP (D10)
             disp = np.repeat((w[:, None] * np.asarray(d))[:, None, :], 2, axis=1)
             tables.setdefault(inf.fap, MeshTable(inf.fap)).entries.append((k, np.array([-L, 0, L]), region, disp))
     info = [f"imported from {Path(str(fdp_path)).name} by mpeg4fa (Xface FDP)"]

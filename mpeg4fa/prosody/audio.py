@@ -105,7 +105,7 @@ def from_audio(sound, sample_rate: float | None = None, source: str = "<audio>")
     st = np.full(f0.shape, np.nan)
     st[voiced] = 12 * np.log2(f0[voiced] / 100.0)
     sm = st.copy()
-    for i in np.flatnonzero(voiced):
+    for i in np.flatnonzero(voiced).tolist():
         w = st[max(0, i - 2):i + 3]
         sm[i] = np.nanmean(w)
     cands = []

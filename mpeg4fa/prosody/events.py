@@ -49,13 +49,13 @@ class Event:
 
     type: str
     time: float
-    end: float | None = None
+    end: float = math.nan       # NaN (the default): an instant, ``end`` becomes ``time``
     strength: float = 1.0
     kind: str = ""
     phone: int = -1
 
     def __post_init__(self) -> None:
-        if self.end is None:
+        if self.end is None or math.isnan(self.end):
             self.end = self.time
 
     def to_json(self) -> dict:
@@ -145,7 +145,12 @@ def _items(doc: str, key: str, source: str) -> list[int]:
         return []
     dec = json.JSONDecoder()
     ws = re.compile(r"[ \t\r\n]*")
-    pos = ws.match(doc, m.end()).end()
+
+    def skip(i: int) -> int:
+        w = ws.match(doc, i)
+        return w.end() if w else i
+
+    pos = skip(m.end())
     out: list[int] = []
     while pos < len(doc) and doc[pos] != "]":
         try:
@@ -153,9 +158,9 @@ def _items(doc: str, key: str, source: str) -> list[int]:
         except json.JSONDecodeError:
             break
         out.append(pos)
-        pos = ws.match(doc, end).end()
+        pos = skip(end)
         if pos < len(doc) and doc[pos] == ",":
-            pos = ws.match(doc, pos + 1).end()
+            pos = skip(pos + 1)
     return out
 
 

@@ -194,7 +194,7 @@ def from_speech(speech, ssml: str, voice: str = "en-us", lang="en", source: str 
     for k in range(len(keep) - 1):          # a dropped modifier event extends the phone before it
         end[k] = max(end[k], start[k + 1])
     from ..speech.timings import Timings
-    phs = resolve(Timings(labels, start, end, "espeak"), pset, "espeak")
+    phs = resolve(Timings(labels, np.asarray(start), np.asarray(end), "espeak"), pset, "espeak")
     pause = [p.is_pause for p in phs]
     vowel = [p.is_vowel for p in phs]
     plain = html.unescape(re.sub(r"<[^>]*>", "", ssml))

@@ -404,8 +404,8 @@ def render(pl: Plan, times: np.ndarray) -> np.ndarray:
         brow[i0:i1] = np.maximum(brow[i0:i1], a * env)
     for faps, share in (((31, 32), B["inner"]), ((33, 34), B["middle"]), ((35, 36), B["outer"]),
                         ((37, 38), B["squeeze"])):
-        for f in faps:
-            out[:, f - 1] = share * brow
+        for fap in faps:
+            out[:, fap - 1] = share * brow
     # blinks: fast close, hold, slower open
     K = pers["blink"]
     lid = np.zeros(t.size)
@@ -422,14 +422,14 @@ def render(pl: Plan, times: np.ndarray) -> np.ndarray:
     yaw, pitch = np.zeros(t.size), np.zeros(t.size)
     cy = cp = 0.0
     mv = max(G["move_s"], 1e-6)
-    for ts, y, p in pl.saccades:
+    for ts, y, pt in pl.saccades:
         i0, i1 = np.searchsorted(t, [ts, ts + mv])
-        w = _smooth((t[i0:i1] - ts) / mv)
-        yaw[i0:i1] += (y - cy) * w
-        pitch[i0:i1] += (p - cp) * w
+        ramp = _smooth((t[i0:i1] - ts) / mv)
+        yaw[i0:i1] += (y - cy) * ramp
+        pitch[i0:i1] += (pt - cp) * ramp
         yaw[i1:] += y - cy
-        pitch[i1:] += p - cp
-        cy, cp = y, p
+        pitch[i1:] += pt - cp
+        cy, cp = y, pt
     out[:, 22] = out[:, 23] = yaw * AU_PER_DEG
     out[:, 24] = out[:, 25] = pitch * AU_PER_DEG
     return out

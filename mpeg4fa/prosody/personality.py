@@ -14,7 +14,7 @@ import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -195,7 +195,7 @@ def parse_personality(text: str, source: str = "<personality>", base: dict[str, 
     out: dict[str, Any] = {t: dict(base.get(t, {})) if base else {} for t in SCHEMA if t}
     out.update({k: v for k, v in (base or {}).items() if k in SCHEMA[""]})
 
-    def fail(msg: str, table: str, key: str | None, sub: str | None = None):
+    def fail(msg: str, table: str, key: str | None, sub: str | None = None) -> NoReturn:
         line, col = _locate(text, table, key, sub) if key else _locate_table(text, table)
         raise ValidationError(msg, source=source, line=line or 1, col=col or 1)
 

@@ -27,7 +27,7 @@ from .lipsync import filled_values
 
 
 def _named(t: Timings, pset: PhonemeSet) -> list[tuple[str, float]]:
-    out = []
+    out: list = []
     for ph, s in zip(resolve(t, pset), t.start):
         if not ph.is_pause:
             if out and out[-1][0] == ph.name and ph.name in ("ʔ",):

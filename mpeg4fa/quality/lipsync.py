@@ -110,7 +110,7 @@ def lipsync_quality(stream: FapStream, timings: Timings, lang: str | PhonemeSet 
     gap = mouth_opening(v, jg)
 
     def measure(pred, value_fn, ok_fn) -> dict[str, Any]:
-        res = {"count": 0, "ok": 0, "failures": []}
+        res: dict[str, Any] = {"count": 0, "ok": 0, "failures": []}
         for i, ph in enumerate(phs):
             if not pred(ph):
                 continue
@@ -330,7 +330,7 @@ def mesh_quality(model, stream: FapStream, timings: Timings, lang: str | Phoneme
     gap = mesh_lip_gap(anim, verts)
     times = stream.times
     phs = resolve(timings, pset)
-    res = {"count": 0, "ok": 0, "failures": [], "bound_model_units": cb * mns}
+    res: dict[str, Any] = {"count": 0, "ok": 0, "failures": [], "bound_model_units": cb * mns}
     for i, ph in enumerate(phs):
         if ph.closure != "bilabial":
             continue

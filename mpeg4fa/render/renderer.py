@@ -139,7 +139,7 @@ class Renderer:
         self._mesh_actors: list = []
         self._batches = [self._add_batch(members, lighting) for members in self._group_meshes()]
         self._shown: list[np.ndarray | None] = [m.points[0] for m in self.meshes]  # points now in VTK
-        self._pixels = None  # VTK array the frame is read back into (allocated on first use)
+        self._pixels: Any = None  # VTK array the frame is read back into (allocated on first use)
         self._fp_poly = None
         if overlay and self.feature_points is not None:
             self._bind_feature_points()
@@ -212,7 +212,10 @@ class Renderer:
 
     @staticmethod
     def _color(m: AnimatedMesh) -> tuple[float, float, float]:
-        return tuple(float(c) for c in np.clip(m.color, 0, 1)) if m.color is not None else DEFAULT_SKIN
+        if m.color is None:
+            return DEFAULT_SKIN
+        r, g, b = (float(c) for c in np.clip(m.color, 0, 1))
+        return r, g, b
 
     def _add_batch(self, members: list[int], lighting: bool) -> _Batch:
         """One PolyData, mapper and actor for the meshes ``members``: points and normals are float32 numpy
@@ -302,7 +305,8 @@ class Renderer:
             moved = False
             for j, k in enumerate(b.members):
                 pts = self._points(k, where)
-                if self._shown[k] is not None and np.array_equal(self._shown[k], pts):
+                shown = self._shown[k]
+                if shown is not None and np.array_equal(shown, pts):
                     continue  # this mesh did not move: no copy
                 self._shown[k] = pts
                 b.points[b.starts[j]:b.starts[j + 1]] = pts  # in place, into VTK's own memory

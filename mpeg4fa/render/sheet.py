@@ -94,7 +94,7 @@ def sheet_stream(entries: list[SheetEntry], fps: float = 25.0):
     n = 1 + sum(1 + (e.values[0] is not None) + bool(e.context) for e in entries)
     st = FapStream.empty(n, fps=fps, name="mpeg4fa contact sheet")
     st.mask[:, :] = True
-    where = []
+    where: list[tuple[int | None, int, int]] = []
     k = 1
     for e in entries:
         neg_frame, neutral_frame = None, 0
@@ -136,7 +136,7 @@ def _region_points(fp: np.ndarray | None, group: int) -> np.ndarray | None:
     return pts if len(pts) >= 3 else None
 
 
-def compose_sheet(animation: Animation, entries: list[SheetEntry], where: list[tuple[int | None, int]],
+def compose_sheet(animation: Animation, entries: list[SheetEntry], where: list[tuple[int | None, int, int]],
                   path: str | os.PathLike, *, cell: int = 160, columns: int = 4, crop: bool = True,
                   view: str = "front", aa: bool | str = "ssaa", notes: list[str] | None = None,
                   title: str = "") -> np.ndarray:
@@ -195,13 +195,13 @@ def compose_sheet(animation: Animation, entries: list[SheetEntry], where: list[t
     for i, e in enumerate(entries):
         y0 = title_h + (i // columns) * block_h
         x0 = (i % columns) * block_w
-        neg, pos = e.values
+        low, high = e.values
         if e.kind == "fap":
             unit = spec.fap(e.number).units
-            rng = f"±{pos:g}" if neg is not None else f"+{pos:g}"
+            rng = f"±{high:g}" if low is not None else f"+{high:g}"
             text = f"{e.label}  {rng} {unit}"
         else:
-            text = f"{e.label}  {pos:g}"
+            text = f"{e.label}  {high:g}"
         if e.context:
             text += "  (mouth open)" if e.group == 6 else "  (with context)"
         if notes and notes[i]:

@@ -83,7 +83,7 @@ class FfmpegWriter:
                     "-t", f"{duration:.6f}"]
         cmd += ["-movflags", "+faststart", "-f", "mp4", os.fspath(path)]
         self._err = tempfile.TemporaryFile()
-        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self._err)
+        self._proc: subprocess.Popen[bytes] | None = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self._err)
         self._queue: queue.Queue[bytes | None] = queue.Queue(maxsize=6)
         self._failure: BaseException | None = None
         self._thread = threading.Thread(target=self._feed, daemon=True)
@@ -91,7 +91,7 @@ class FfmpegWriter:
         self.n_written = 0
 
     def _feed(self) -> None:
-        stdin = self._proc.stdin
+        stdin = self._proc.stdin if self._proc is not None else None
         assert stdin is not None
         while True:
             item = self._queue.get()

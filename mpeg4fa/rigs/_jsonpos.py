@@ -5,13 +5,19 @@ from __future__ import annotations
 
 import json
 import re
-from json.decoder import scanstring
+from json.decoder import scanstring  # type: ignore[attr-defined]  # C speed-up, not in typeshed
 from typing import Any
 
 from ..errors import ParseError, line_col
 
 _NUMBER = re.compile(r"-?(?:0|[1-9]\d*)(?:\.\d+)?(?:[eE][-+]?\d+)?")
 _WS = re.compile(r"[ \t\n\r]*")
+
+
+def _skip_ws(doc: str, i: int) -> int:
+    """Index of the first non-whitespace character at or after ``i``."""
+    m = _WS.match(doc, i)
+    return m.end() if m else i
 _LITERALS = {"true": True, "false": False, "null": None, "NaN": float("nan"), "Infinity": float("inf"),
              "-Infinity": float("-inf")}
 MAX_DEPTH = 64
@@ -45,7 +51,7 @@ def loads(doc: str, source: str) -> tuple[Any, Positions]:
         return ParseError(msg, doc, at, source)
 
     def value(i: int, path: tuple, depth: int) -> tuple[Any, int]:
-        i = _WS.match(doc, i).end()
+        i = _skip_ws(doc, i)
         if depth > MAX_DEPTH:
             raise err(f"JSON nested deeper than {MAX_DEPTH} levels", i)
         pos.offsets[path] = i
@@ -54,7 +60,7 @@ def loads(doc: str, source: str) -> tuple[Any, Positions]:
         ch = doc[i]
         if ch == "{":
             out: dict[str, Any] = {}
-            i = _WS.match(doc, i + 1).end()
+            i = _skip_ws(doc, i + 1)
             if doc.startswith("}", i):
                 return out, i + 1
             while True:
@@ -64,28 +70,28 @@ def loads(doc: str, source: str) -> tuple[Any, Positions]:
                     key, i = scanstring(doc, i + 1)
                 except json.JSONDecodeError as exc:
                     raise err(exc.msg, exc.pos) from None
-                i = _WS.match(doc, i).end()
+                i = _skip_ws(doc, i)
                 if not doc.startswith(":", i):
                     raise err("expected ':'", i)
                 if key in out:
                     raise err(f"duplicate key {key!r}", i)
                 out[key], i = value(i + 1, path + (key,), depth + 1)
-                i = _WS.match(doc, i).end()
+                i = _skip_ws(doc, i)
                 if doc.startswith(",", i):
-                    i = _WS.match(doc, i + 1).end()
+                    i = _skip_ws(doc, i + 1)
                     continue
                 if doc.startswith("}", i):
                     return out, i + 1
                 raise err("expected ',' or '}'", i)
         if ch == "[":
             arr: list[Any] = []
-            i = _WS.match(doc, i + 1).end()
+            i = _skip_ws(doc, i + 1)
             if doc.startswith("]", i):
                 return arr, i + 1
             while True:
                 v, i = value(i, path + (len(arr),), depth + 1)
                 arr.append(v)
-                i = _WS.match(doc, i).end()
+                i = _skip_ws(doc, i)
                 if doc.startswith(",", i):
                     i += 1
                     continue
@@ -107,7 +113,7 @@ def loads(doc: str, source: str) -> tuple[Any, Positions]:
         raise err(f"unexpected character {ch!r}", i)
 
     v, end = value(0, (), 0)
-    end = _WS.match(doc, end).end()
+    end = _skip_ws(doc, end)
     if end != len(doc):
         raise err("extra data after the JSON value", end)
     return v, pos

@@ -99,7 +99,10 @@ def write_rig_glb(model: Any, rig: Rig, curves: Curves, path: str | Path, *, hea
     nodes: list[Any] = [G.Node(name="Face", children=[1],
                                scale=None if meters_per_unit is None else [float(meters_per_unit)] * 3),
                         G.Node(name="Head", children=[])]
-    meshes, materials, samplers, channels = [], [], [], []
+    meshes: list = []
+    materials: list = []
+    samplers: list = []
+    channels: list = []
     mats: dict[tuple, int] = {}
     times = np.asarray(curves.times, np.float32)
     t_acc = blob.accessor(times, "SCALAR", minmax=True, name="time")

@@ -75,8 +75,8 @@ def retarget_file(input: str, output: str, *, to: str | None = None, from_: str 
             from .glb import animate_onto
 
             rig_list = [rigs.load_rig("arkit", map_file), rigs.load_rig("oculus")]
-            curves = {r.name: rigs.stream_to_curves(stream, r) for r in rig_list}
-            summary.update(animate_onto(onto, curves, rig_list, output, diags))
+            by_rig = {r.name: rigs.stream_to_curves(stream, r) for r in rig_list}
+            summary.update(animate_onto(onto, by_rig, rig_list, output, diags))
         elif to == "arkit":
             rig = rigs.load_rig("arkit", map_file)
             curves = rigs.stream_to_curves(stream, rig)

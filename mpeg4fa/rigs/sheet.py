@@ -59,7 +59,7 @@ def rig_sheet(model: Any, path: str | os.PathLike, *, rig: Rig | None = None, ce
     font = _font(max(9, label_h - 7))
     rows = (n + 1 + columns - 1) // columns
     canvas = np.full((rows * (cell + label_h), columns * cell, 3), 255, np.uint8)
-    cams: dict[tuple, Any] = {}
+    cams: dict[tuple | None, Any] = {}
     with Renderer(anim, size=cell, view="front", aa="ssaa") as r:
         whole = r.camera
         for k in range(n + 1):

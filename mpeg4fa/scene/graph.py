@@ -136,7 +136,7 @@ class _Expander:
             raise ParseError(msg, source=where.source, line=where.line, col=where.col)
         raise ParseError(msg)
 
-    def node(self, n: Node, env: dict[str, Any] | None, memo: dict[int, Node]) -> Generator:
+    def node(self, n: Node, env: dict[str, Any] | None, memo: dict[int, Node]) -> Generator[Any, Any, Any]:
         got = memo.get(id(n))
         if got is not None:
             return got
@@ -172,11 +172,11 @@ class _Expander:
                 new.fields[fname] = yield self.value(v, env, memo)
         return new
 
-    def value(self, v: Any, env: dict[str, Any] | None, memo: dict[int, Node]) -> Generator:
+    def value(self, v: Any, env: dict[str, Any] | None, memo: dict[int, Node]) -> Generator[Any, Any, Any]:
         if isinstance(v, Node):
             return (yield self.node(v, env, memo))
         if isinstance(v, list) and v and isinstance(v[0], Node):
-            out = []
+            out: list[Node] = []
             for item in v:
                 out.append((yield self.node(item, env, memo)))
             return out

@@ -94,7 +94,7 @@ class SourceText:
             return self.position(off) if index == 0 else None
         want, k, p = index * arity, 0, off + 1
         while True:
-            p = WS.match(text, p).end()
+            p = WS.match(text, p).end()  # type: ignore[union-attr]  # WS matches the empty string
             if p >= len(text) or text[p] in "]{}[":
                 return None
             if k == want:
@@ -144,7 +144,7 @@ class Lexer:
     # -- tokens -----------------------------------------------------------------------------------------------
     def skip(self) -> int:
         """Skip whitespace/commas/comments; return the new position."""
-        self.pos = WS.match(self.text, self.pos).end()
+        self.pos = WS.match(self.text, self.pos).end()  # type: ignore[union-attr]  # WS matches ''
         return self.pos
 
     def peek(self) -> str:
@@ -193,8 +193,8 @@ class Lexer:
         return unescape(m.group(1)), p
 
     # -- numbers ----------------------------------------------------------------------------------------------
-    def long_token(self, tok: str, p: int, what: str) -> LimitError:
-        """The error for a token too long to be a number (:data:`~mpeg4fa.limits.MAX_NUMBER_CHARS`)."""
+    def long_token(self, tok: str, p: int, what: str) -> ParseError:
+        """The :class:`LimitError` for a token too long to be a number (:data:`~mpeg4fa.limits.MAX_NUMBER_CHARS`)."""
         return self.error(f"token {short(tok)!r} has {len(tok)} characters where a number is expected "
                           f"({what}); numbers are limited to {MAX_NUMBER_CHARS} characters", p, LimitError)
 

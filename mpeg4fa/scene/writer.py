@@ -140,7 +140,7 @@ class _Writer:
         self.fmt = fmt
         self.out: list[str] = []
 
-    def value(self, spec: nodespec.FieldSpec, v: Any, indent: str, namer: _Namer, owner: Node) -> Generator:
+    def value(self, spec: nodespec.FieldSpec, v: Any, indent: str, namer: _Namer, owner: Node) -> Generator[Any, Any, Any]:
         t = spec.type
         out = self.out
         if isinstance(v, IsRef):
@@ -165,13 +165,13 @@ class _Writer:
             return
         out.append(format_plain(t, v, indent, f"{owner.type}.{spec.name}"))
 
-    def node(self, n: Node, indent: str, namer: _Namer) -> Generator:
+    def node(self, n: Node, indent: str, namer: _Namer) -> Generator[Any, Any, Any]:
         if not isinstance(n, Node):
             raise ValidationError(f"expected a Node, found {type(n).__name__}")
         out = self.out
         kind, name = namer.visit(n)
         if kind == "use":
-            out.append("USE " + name)
+            out.append(f"USE {name}")
             return
         if name:
             out.append(f"DEF {name} ")
@@ -207,7 +207,7 @@ class _Writer:
             out.append("\n")
         out.append(indent + "}")
 
-    def proto(self, decl: ProtoDecl, indent: str, namer: _Namer) -> Generator:
+    def proto(self, decl: ProtoDecl, indent: str, namer: _Namer) -> Generator[Any, Any, Any]:
         out = self.out
         kw = "EXTERNPROTO" if decl.external else "PROTO"
         out.append(f"{indent}{kw} {decl.name} [\n")
@@ -226,7 +226,7 @@ class _Writer:
         yield self.statements(decl.protos, decl.body, decl.routes, indent + _INDENT, body_namer)
         out.append(indent + "}\n")
 
-    def statements(self, protos: dict, roots: list[Node], routes: list, indent: str, namer: _Namer) -> Generator:
+    def statements(self, protos: dict, roots: list[Node], routes: list, indent: str, namer: _Namer) -> Generator[Any, Any, Any]:
         out = self.out
         for decl in protos.values():
             yield self.proto(decl, indent, namer)

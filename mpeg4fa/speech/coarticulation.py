@@ -85,7 +85,7 @@ def resolve(timings: Timings, pset: PhonemeSet, alphabet: str | None = None) -> 
     if alpha == "auto":
         alpha = pset.detect_alphabet(list(dict.fromkeys(timings.labels)))
     cache: dict[str, Phoneme | None] = {}
-    out = []
+    out: list = []
     for i, lab in enumerate(timings.labels):
         ph = cache.get(lab, False)
         if ph is False:

@@ -310,7 +310,7 @@ def lipsync(timings: Timings, fps: float = 25.0, lang: str | PhonemeSet = "en", 
         _lip_transfer(eng, t, v, cal)
     faps = eng.faps(v)
     m = eng.fap_mask()
-    if inten is not None and carry:
+    if inten is not None and original is not None and carry:
         add = closure_carry(original, inten, _expression_definitions())
         used = np.abs(add).max(axis=0) > 0
         faps = faps + add

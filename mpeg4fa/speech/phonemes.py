@@ -132,18 +132,19 @@ class PhonemeSet:
                     self._lookup[a].setdefault(key, ph.name)
         for label, target in data.get("espeak_map", {}).items():
             if target not in self.phonemes and self.derive_ipa:
-                ph = self.derive(target)
-                target = ph.name if ph is not None else target
+                derived = self.derive(target)
+                target = derived.name if derived is not None else target
             if target not in self.phonemes:
                 raise ValidationError(f"espeak_map.{label}: unknown phoneme {target!r}", source=source)
             self._lookup["espeak"][label] = target
-        self.pause = next((p for p in self.phonemes.values() if p.is_pause), None)
-        if self.pause is None:
+        pause = next((p for p in self.phonemes.values() if p.is_pause), None)
+        if pause is None:
             raise ValidationError("no phoneme of class 'pause'", source=source)
+        self.pause: Phoneme = pause
 
     # -- construction --------------------------------------------------------------------------------------
     def _make_phoneme(self, name: str, row: dict, classes: dict, source: str) -> Phoneme:
-        cls = row.get("class")
+        cls = str(row.get("class"))
         if cls not in classes:
             raise ValidationError(f"phonemes.{name}: unknown class {cls!r}", source=source)
         crow = classes[cls]
@@ -241,8 +242,8 @@ class PhonemeSet:
                 if ph is not None:
                     return ph
         if alphabet in ("sampa", "auto") and self._xsampa_ipa:
-            ipa = _xsampa_to_ipa(label, self._xsampa_ipa)
-            ph = self.derive(ipa) if ipa is not None else None
+            xs = _xsampa_to_ipa(label, self._xsampa_ipa)
+            ph = self.derive(xs) if xs is not None else None
             if ph is not None or alphabet == "sampa":
                 return ph
         if alphabet in ("ipa", "espeak", "auto"):

@@ -66,7 +66,7 @@ def check_motion(model, col: Collector) -> None:
     probe = _Probe(model)
     units = model.fap_units
     fdp_where = model.fdp.where("faceDefTables") if model.fdp is not None else None
-    table_pos = {}
+    table_pos: dict = {}
     for t in model.tables:
         table_pos.setdefault(t.fap_id, getattr(t, "node", None))
     moved_at: dict[tuple[int, float], np.ndarray] = {}

@@ -61,7 +61,7 @@ def polygons(coord_index: np.ndarray) -> list[np.ndarray]:
     ci = np.asarray(coord_index, dtype=np.int64)
     cuts = np.nonzero(ci == -1)[0]
     out, start = [], 0
-    for c in list(cuts) + [len(ci)]:
+    for c in cuts.tolist() + [len(ci)]:
         if c > start:
             out.append(ci[start:c])
         start = c + 1

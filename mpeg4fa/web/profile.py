@@ -112,7 +112,7 @@ def _truncated_basis(w_basis: np.ndarray | None, gram: np.ndarray, k_max: int
     if w_basis is None:
         r = np.eye(k_all)
     elif w_basis.shape[0] >= k_all:
-        r = np.linalg.qr(w_basis, mode="r")                       # (K, K), RᵀR = WᵀW
+        r = np.asarray(np.linalg.qr(w_basis, mode="r"))           # (K, K), RᵀR = WᵀW
     else:
         r = w_basis                                               # (T, K): already RᵀR = WᵀW
     a = r @ gram @ r.T
@@ -195,7 +195,7 @@ def web_profile(animation: Any, max_targets: int = DEFAULT_MAX_TARGETS, *, basis
             faces = np.concatenate([np.asarray(x.faces) for x in anim.meshes if x.coord == c])
         if len(names) <= max_targets:
             vert = len(np.unique(np.concatenate(idx))) if idx else 0
-            nrm = _morph_normals(coord.neutral, faces, idx, dls) if normals else (None, None)
+            nrm = _morph_normals(coord.neutral, faces, idx, dls) if faces is not None else (None, None)
             prof.targets[c] = (names, idx, [np.asarray(d, np.float32) for d in dls], w.astype(np.float32), *nrm)
             prof.coords.append(CoordProfile(c, n_exact, len(names), "exact" if len(names) == n_exact else "reduced",
                                             vert))
@@ -214,7 +214,7 @@ def web_profile(animation: Any, max_targets: int = DEFAULT_MAX_TARGETS, *, basis
         new_names = [f"web_pc{j:02d}" for j in range(k)]
         new_idx = [union] * k
         new_dls = [b[j].reshape(-1, 3) for j in range(k)]
-        nrm = _morph_normals(coord.neutral, faces, new_idx, new_dls) if normals else (None, None)
+        nrm = _morph_normals(coord.neutral, faces, new_idx, new_dls) if faces is not None else (None, None)
         prof.targets[c] = (new_names, new_idx, new_dls, omega, *nrm)
         prof.coords.append(CoordProfile(c, n_exact, k, "svd", len(union), err_max, err_rms, energy))
     return prof
