@@ -313,3 +313,77 @@ def test_fuzz_textgrid_tokens(parts):
         parse_textgrid("\n".join(parts), "f")
     except ParseError:
         pass
+
+
+# ---------------------------------------------------------------------------------------------- registry
+def test_registry_lists_the_six_formats_with_their_modules():
+    from mpeg4fa.speech import FORMATS
+    from mpeg4fa.speech.timings import TimingFormat
+
+    assert list(FORMATS) == ["plain", "pho", "textgrid", "espeak", "polly", "azure"]
+    for name, fmt in FORMATS.items():
+        assert isinstance(fmt, TimingFormat) and fmt.name == name and fmt.description
+        assert fmt.parse.__module__ == f"mpeg4fa.speech.timings.{name}"
+    assert [n for n, f in FORMATS.items() if f.write is not None] == ["plain", "pho", "textgrid"]
+
+
+@pytest.mark.parametrize("path, doc, fmt", [
+    ("a.pho", "", "pho"), ("a.TextGrid", "", "textgrid"), ("a.marks", "", "polly"), ("a.jsonl", "{}", "polly"),
+    ("a.txt", "p 0 0.1\n", "plain"), ("a", "", "plain"),
+    ("a.txt", '\ufeff\n  File type = "ooTextFile"\n', "textgrid"),
+    ("a.json", '[{"type": "phoneme", "audio_position_ms": 0, "time": 3}]', "espeak"),
+    ("a.json", '[{"VisemeId": 1, "AudioOffset": 0, "time": 1}]', "azure"),
+    ("a", '{"visemes": []}', "azure"),
+    ("a", '{"time": 0, "type": "viseme", "value": "p"}', "polly"),
+    ("a.json", "[]", "espeak"), ("a.json", 'File type = "ooTextFile"', "espeak"),
+])
+def test_detection_by_suffix_then_content(path, doc, fmt):
+    from mpeg4fa.speech.timings import detect_format
+
+    assert detect_format(path, doc.lstrip("\ufeff")) == fmt
+
+
+def test_a_registered_format_is_parsed_and_detected():
+    from mpeg4fa.speech import timings as T
+
+    def parse_csv(doc, source):
+        rows = [r.split(",") for r in doc.split("\n") if r]
+        return T.Timings([r[0] for r in rows], [float(r[1]) for r in rows], [float(r[2]) for r in rows],
+                         alphabet="ipa", source=source)
+
+    fmt = T.TimingFormat("csv", "label,start,end", "ipa", parse_csv, lambda head, ext: 5 if "," in head else 0,
+                         suffixes=(".csv",), write=lambda t: "".join(f"{a},{s},{e}\n" for a, s, e in
+                                                                     zip(t.labels, t.start, t.end)))
+    T.register_timing_format(fmt)
+    try:
+        assert "csv" in T.FORMATS and T.detect_format("x.csv", "") == "csv" == T.detect_format("x", "p,0,1")
+        t = T.parse_timings("p,0,0.1\na,0.1,0.3\n", "x")
+        assert t.labels == ["p", "a"] and np.allclose(t.end, [0.1, 0.3])
+        assert T.format_timings(t, "csv") == "p,0.0,0.1\na,0.1,0.3\n"
+    finally:
+        del T.FORMATS["csv"]
+    with pytest.raises(ValueError, match="unknown timing format 'csv'"):
+        T.parse_timings("p,0,1", "x", format="csv")
+
+
+def test_format_timings_round_trips_and_refuses_read_only_formats():
+    from mpeg4fa.errors import UnsupportedError
+    from mpeg4fa.speech.timings import format_timings
+
+    t = parse_plain("p 0 0.1\na 0.1 0.35\n", "t.txt")
+    for name in ("plain", "pho", "textgrid"):
+        back = parse_timings(format_timings(t, name), "x", format=name)
+        assert back.labels == t.labels and np.allclose(back.end, t.end)
+    with pytest.raises(UnsupportedError, match="read-only"):
+        format_timings(t, "polly")
+
+
+def test_cli_timing_format_choices_are_the_registry():
+    import click
+
+    from mpeg4fa.cli.speech_cmd import lipsync
+    from mpeg4fa.speech import FORMATS
+
+    choices = [list(p.type.choices) for p in lipsync.params
+               if isinstance(p.type, click.Choice) and "textgrid" in p.type.choices]
+    assert choices == [["auto", *FORMATS]]

@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import LimitError
 from ..limits import INSTANCE_BYTES, NODE_BYTES, POINT_BYTES, TARGET_BYTES, Limits
 from ..scene.nodes import Node, Scene, SFImage
-from ..scene.parser import ProtoDecl
+from ..scene.protos import ProtoDecl
 
 
 def _value_bytes(v: Any) -> int:

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..fap.stream import FapStream
 from ..speech.coarticulation import mouth_opening, resolve
+from ..speech.lipsync import plateau_start  # noqa: F401  (re-exported; the lip-sync engine reads it)
 from ..speech.phonemes import PhonemeSet, load_phoneme_set
 from ..speech.timings import Timings
 
@@ -240,21 +241,6 @@ def gap_response(model, faps: list[int], verts: dict[str, tuple[int, int]] | Non
     gap = mesh_lip_gap(decode(model, st, exact=False), verts)
     closing = np.maximum.accumulate(gap[0] - gap)
     return lv, [float(x) for x in closing]
-
-
-def plateau_start(response: tuple, frac: float = 0.05) -> float:
-    """The first value (FAP units) of a gap response (:func:`gap_response`) beyond which it stops growing
-    (slope below ``frac`` × its initial slope): where the lip reaches the other one and pushes it ahead;
-    ``inf`` when it keeps closing over the whole range (tables that let the lips cross)."""
-    lv, rise = (np.asarray(x, np.float64) for x in response)
-    if lv.size < 2:
-        return math.inf
-    slope = np.diff(rise) / np.maximum(np.diff(lv), 1e-12)
-    s0 = slope[0]
-    if not s0 > 0:
-        return float(lv[0])
-    flat = np.nonzero(slope < frac * s0)[0]
-    return float(lv[flat[0]]) if flat.size else math.inf
 
 
 def closure_calibration(model, probe: float = 200.0, press: float | None = None,

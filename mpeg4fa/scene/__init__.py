@@ -17,7 +17,8 @@ Public API:
 from __future__ import annotations
 
 from .nodes import Node, Route, Scene, SFImage, SourcePos
-from .parser import IsRef, Limits, ProtoDecl, ScriptInterface
+from .parser import Limits
+from .protos import IsRef, ProtoDecl, ScriptInterface
 from .graph import expand_protos, proto_body, scenes_equal
 from .reader import load, parse
 from .summary import summary

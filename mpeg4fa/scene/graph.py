@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import ParseError
 from . import nodespec
 from .nodes import Node, Scene, SFImage
-from .parser import IsRef, ProtoDecl, ScriptInterface, _run
+from .protos import IsRef, ProtoDecl, ScriptInterface, run as _run
 
 
 # --- equality -------------------------------------------------------------------------------------------

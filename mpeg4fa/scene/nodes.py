@@ -37,33 +37,10 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
+from . import nodespec
+from .values import SFImage, SourcePos
 
-
-@dataclass(frozen=True)
-class SourcePos:
-    """A 1-based position in a text source."""
-
-    source: str
-    line: int
-    col: int
-
-    def __str__(self) -> str:
-        return f"{self.source}:{self.line}:{self.col}"
-
-
-@dataclass(eq=False)
-class SFImage:
-    """SFImage value: width, height, components (1..4) and ``pixels`` (width*height,) int64."""
-
-    width: int
-    height: int
-    components: int
-    pixels: np.ndarray
-
-    def __eq__(self, other: object) -> bool:
-        return (isinstance(other, SFImage) and (self.width, self.height, self.components)
-                == (other.width, other.height, other.components) and np.array_equal(self.pixels, other.pixels))
+__all__ = ["Node", "Route", "Scene", "SFImage", "SourcePos", "walk_distinct"]
 
 
 _MISSING = object()
@@ -93,8 +70,6 @@ class Node:
             return self.fields[name]
         if default is not _MISSING:
             return default
-        from . import nodespec  # local: avoids an import cycle
-
         return nodespec.default_value(self.type, name, proto=self.proto)
 
     def __getitem__(self, name: str) -> Any:
@@ -128,13 +103,11 @@ class Node:
             return value[index].pos or self.where(field_name)
         pos = self.field_pos.get(field_name)
         if pos is not None and self.src is not None and index >= 0:
-            from .nodespec import ARITY, field_type  # local: avoids an import cycle
-
             try:
-                ftype = field_type(self.type, field_name, self.proto)
+                ftype = nodespec.field_type(self.type, field_name, self.proto)
             except KeyError:
                 ftype = ""
-            found = self.src.item_pos(pos, ARITY.get(ftype, 1), index)
+            found = self.src.item_pos(pos, nodespec.ARITY.get(ftype, 1), index)
             if found is not None:
                 return found
         return self.where(field_name)

@@ -20,7 +20,6 @@ recursion limit.  Main loop steps of a node body:
 from __future__ import annotations
 
 from collections.abc import Generator
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -29,68 +28,12 @@ from ..errors import Diagnostic, LimitError, ParseError, UnsupportedError
 from ..limits import Limits  # noqa: F401  (re-exported: mpeg4fa.scene.Limits)
 from . import nodespec
 from .lexer import WORD, Lexer, short
-from .nodes import Node, Route, Scene, SFImage, SourcePos
+from ._valuereader import ValueReader
+from .nodes import Node, Route, Scene, SourcePos
 from . import ndt as _ndt
-from .nodespec import ARITY, FIELD_ALIASES, FIELD_TYPES, FieldSpec
-
-
-@dataclass(frozen=True)
-class IsRef:
-    """A field value ``IS name`` inside a PROTO body: bound to the PROTO interface field ``name``."""
-
-    name: str
-    pos: SourcePos | None = field(default=None, compare=False)
-
-
-@dataclass(eq=False)
-class ProtoDecl:
-    """A PROTO or EXTERNPROTO declaration.
-
-    ``fields``: the interface (FieldSpec per name; EXTERNPROTO defaults are the type's empty value);
-    ``body``: the body's nodes (the first one is the instance's real node), with :class:`IsRef` values
-    where the body says ``IS``; ``routes``, ``protos``, ``defs``: the body's own namespace.
-    """
-
-    name: str
-    fields: dict[str, FieldSpec]
-    body: list[Node] = field(default_factory=list)
-    routes: list[Route] = field(default_factory=list)
-    protos: dict[str, ProtoDecl] = field(default_factory=dict)
-    defs: dict[str, Node] = field(default_factory=dict)
-    external: bool = False
-    urls: list[str] = field(default_factory=list)
-    pos: SourcePos | None = None
-    #: interface field → the built-in (node type, field) pairs its value reaches through ``IS`` (nested PROTOs
-    #: followed), so that node types are checked on instance values too (D18, issue #29)
-    bindings: dict[str, list[tuple[str, str]]] = field(default_factory=dict)
-
-    def base_type(self) -> str | None:
-        """Node type of the first body node, seen through nested PROTOs (None for EXTERNPROTO)."""
-        seen = 0
-        decl: ProtoDecl | None = self
-        while decl is not None and not decl.external and decl.body and seen < 100:
-            first = decl.body[0]
-            if first.proto is None or not isinstance(first.proto, ProtoDecl):
-                return first.type
-            decl, seen = first.proto, seen + 1
-        return None
-
-
-@dataclass(eq=False)
-class ScriptInterface:
-    """Interface of a Script node that declares its own fields (Script's built-in fields included)."""
-
-    fields: dict[str, FieldSpec]
-
-
-_TYPE_DEFAULTS = {
-    "SFBool": "FALSE", "SFInt32": "0", "SFFloat": "0", "SFTime": "0", "SFString": '""', "SFVec2f": "0 0",
-    "SFVec3f": "0 0 0", "SFColor": "0 0 0", "SFRotation": "0 0 1 0", "SFImage": "0 0 0", "SFNode": "NULL",
-}
-
-
-def _empty_default(ftype: str) -> Any:
-    return nodespec.parse_default(ftype, _TYPE_DEFAULTS.get(ftype, "[]"))
+from .nodespec import FIELD_ALIASES, FIELD_TYPES, FieldSpec
+from .protos import IsRef, ProtoDecl, ScriptInterface  # noqa: F401  (re-exported: mpeg4fa.scene.ProtoDecl, ...)
+from .protos import empty_default as _empty_default, run as _run
 
 
 class _Scope:
@@ -120,23 +63,7 @@ _BT_COMMANDS = {"REPLACE", "INSERT", "DELETE", "APPEND", "UPDATE", "EXTERNPROTOU
 _INTERFACE_WORDS = ("field", "exposedField", "eventIn", "eventOut")
 
 
-def _run(gen: Generator) -> Any:
-    """Trampoline: run a generator that yields sub-generators (calls) and returns a value."""
-    stack = [gen]
-    value: Any = None
-    while stack:
-        try:
-            sub = stack[-1].send(value)
-        except StopIteration as stop:
-            stack.pop()
-            value = stop.value
-            continue
-        stack.append(sub)
-        value = None
-    return value
-
-
-class Parser:
+class Parser(ValueReader):
     """One parse of one text.  Use :func:`mpeg4fa.scene.parse`."""
 
     def __init__(self, text: str, source: str, fmt: str, limits: Limits, strict_bifs: bool) -> None:
@@ -595,77 +522,6 @@ class Parser:
         if severity == "error" or self.strict_bifs:
             raise self.err(msg, pos)
         self.warn(msg, pos, _ndt.CODE)
-
-    def _plain_value(self, ftype: str, what: str) -> Any:
-        lx = self.lx
-        if ftype == "SFBool":
-            w, p = lx.word(f"TRUE or FALSE ({what})")
-            if w == "TRUE" or (w == "true" and self.format == "bt"):
-                return True
-            if w == "FALSE" or (w == "false" and self.format == "bt"):
-                return False
-            raise self.err(f"expected TRUE or FALSE ({what}), found {short(w)!r}", p)
-        if ftype == "SFString":
-            return lx.string(f"a string ({what})")[0]
-        if ftype == "MFString":
-            return self._mfstring(what)
-        if ftype == "SFImage":
-            return self._sfimage(what)
-        n = ARITY[ftype]
-        is_int = ftype in ("SFInt32", "MFInt32")
-        if ftype.startswith("SF"):
-            if n == 1:
-                return lx.number(is_int, what)
-            return np.array([lx.number(False, what) for _ in range(n)], dtype=np.float64)
-        # MF numeric
-        p = lx.skip()
-        if p < lx.n and lx.text[p] == "[":
-            flat = lx.bulk_numbers(is_int, what)
-        else:
-            flat = np.array([lx.number(is_int, what) for _ in range(n)],
-                            dtype=np.int64 if is_int else np.float64)
-        if flat.size > self.limits.max_values:
-            raise self.err(f"{what}: {flat.size} values, more than max_values={self.limits.max_values}",
-                           p, LimitError)
-        if n == 1:
-            return flat
-        if flat.size % n:
-            raise self.err(f"{what}: {flat.size} values is not a multiple of {n} (each item has {n} numbers)",
-                           p)
-        return flat.reshape(-1, n)
-
-    def _mfstring(self, what: str) -> list[str]:
-        lx = self.lx
-        p = lx.skip()
-        if p < lx.n and lx.text[p] == "[":
-            lx.pos = p + 1
-            out = []
-            while True:
-                q = lx.skip()
-                if q < lx.n and lx.text[q] == "]":
-                    lx.pos = q + 1
-                    return out
-                if q >= lx.n:
-                    line, col = lx.line_col(p)
-                    raise self.err(f"unexpected end of file: expected ']' to close {what} opened at {line}:{col}",
-                                   q)
-                out.append(lx.string(f"a string or ']' ({what})")[0])
-        return [lx.string(f"a string or '[' ({what})")[0]]
-
-    def _sfimage(self, what: str) -> SFImage:
-        lx = self.lx
-        p = lx.skip()
-        w = lx.number(True, what + " width")
-        h = lx.number(True, what + " height")
-        c = lx.number(True, what + " components")
-        if w < 0 or h < 0 or not 0 <= c <= 4 or (w * h and not c):
-            raise self.err(f"{what}: bad image header {w} {h} {c} (components must be 1..4)", p)
-        count = w * h
-        if count > self.limits.max_values or count > lx.n:
-            raise self.err(f"{what}: image of {w}x{h} pixels is larger than the input", p, LimitError)
-        pixels = np.array([lx.number(True, what + " pixel") for _ in range(count)], dtype=np.int64)
-        return SFImage(w, h, c, pixels)
-
 
 def _peek_word(lx: Lexer) -> str:
     m = WORD.match(lx.text, lx.skip())

@@ -31,7 +31,7 @@ from ..errors import ValidationError
 from . import nodespec
 from .lexer import escape
 from .nodes import Node, Scene, SFImage
-from .parser import IsRef, ProtoDecl, ScriptInterface, _run
+from .protos import IsRef, ProtoDecl, ScriptInterface, run as _run
 
 _INDENT = "  "
 _ROWS_PER_LINE = {1: 20, 2: 8, 3: 6, 4: 4}

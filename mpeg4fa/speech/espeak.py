@@ -18,7 +18,8 @@ import numpy as np
 
 from .._io import atomic_path
 from ..errors import MissingDependencyError, UnsupportedError
-from .timings import Bookmark, Timings, _espeak_timings
+from .timings import Bookmark, Timings
+from .timings.espeak import _espeak_timings
 
 AUDIO_OUTPUT_SYNCHRONOUS = 2
 INIT_PHONEME_EVENTS, INIT_PHONEME_IPA, INIT_DONT_EXIT = 0x0001, 0x0002, 0x8000

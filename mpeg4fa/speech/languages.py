@@ -11,6 +11,7 @@ from __future__ import annotations
 import ctypes
 import difflib
 import functools
+import re
 import tomllib
 from dataclasses import dataclass
 
@@ -80,6 +81,21 @@ def espeak_voices() -> tuple[tuple[str, str, tuple[str, ...]], ...]:
     return tuple(out)
 
 
+def language_files() -> list[str]:
+    """Language codes with a hand-written phoneme set (``en`` plus every ``facedefs/phonemes_<lang>.toml``)."""
+    from .._data import data_dir
+
+    langs = ["en"]
+    try:
+        for res in data_dir("facedefs").iterdir():
+            m = re.fullmatch(r"phonemes_([A-Za-z-]+)\.toml", res.name)
+            if m:
+                langs.append(m.group(1))
+    except OSError:  # pragma: no cover
+        pass
+    return sorted(set(langs))
+
+
 @functools.lru_cache(maxsize=1)
 def _recorded() -> dict:
     from .._data import data_dir
@@ -92,8 +108,6 @@ def known_languages() -> dict[str, Language]:
     """Every accepted code -> :class:`Language`: espeak-ng's language codes and voice file names (from the
     library, else ``facedefs/languages.toml``), the phoneme-set files' languages, and the voice overrides
     of ``languages.toml`` (``[voice]``: code -> espeak-ng voice)."""
-    from .phonemes import language_files
-
     rec = _recorded()
     table: dict[str, Language] = {}
     voices = espeak_voices()
@@ -125,8 +139,6 @@ def resolve_language(lang: str) -> Language:
     if lang.lower() in low:
         return low[lang.lower()]
     close = difflib.get_close_matches(lang.lower(), sorted(low), n=6, cutoff=0.5)
-    from .phonemes import language_files
-
     hint = f"close matches: {', '.join(close)}" if close else "list them with: espeak-ng --voices"
     raise UnknownLanguageError(f"unknown language {lang!r}: espeak-ng has no voice {lang!r} ({hint}; phoneme "
                                f"sets available: {', '.join(language_files())}, or any espeak-ng language)")

@@ -199,6 +199,21 @@ def _soft_excess(x: np.ndarray, h: float) -> np.ndarray:
     return np.where(y < 2 * h, y * y / (4 * h), y - h)
 
 
+def plateau_start(response: tuple, frac: float = 0.05) -> float:
+    """The first value (FAP units) of a gap response (:func:`gap_response`) beyond which it stops growing
+    (slope below ``frac`` × its initial slope): where the lip reaches the other one and pushes it ahead;
+    ``inf`` when it keeps closing over the whole range (tables that let the lips cross)."""
+    lv, rise = (np.asarray(x, np.float64) for x in response)
+    if lv.size < 2:
+        return math.inf
+    slope = np.diff(rise) / np.maximum(np.diff(lv), 1e-12)
+    s0 = slope[0]
+    if not s0 > 0:
+        return float(lv[0])
+    flat = np.nonzero(slope < frac * s0)[0]
+    return float(lv[flat[0]]) if flat.size else math.inf
+
+
 def _lip_transfer(eng: Coarticulator, t: np.ndarray, v: np.ndarray, cal: dict) -> None:
     """Inside bilabial closures, hand what the lower lip cannot close to the upper lip (in place on the
     channels ``v`` (T, C)).
@@ -210,7 +225,6 @@ def _lip_transfer(eng: Coarticulator, t: np.ndarray, v: np.ndarray, cal: dict) -
     beyond that value goes to ``ulip`` instead (FAP 4 lowers the upper lip by as much, scaled by the two
     responses' initial slopes, up to where the upper lip stops closing in turn), weighted by the closure
     weight through a C¹ ramp: the same gap closed, no lips pushed for nothing."""
-    from ..quality.lipsync import plateau_start
     from .coarticulation import CLOSURE_BILABIAL
 
     ch = eng.ch

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ValidationError
+from .languages import language_files, resolve_language  # noqa: F401  (re-exported: mpeg4fa.speech.language_files)
 
 ALPHABETS = ("ipa", "espeak", "sampa", "arpabet")
 #: classes whose phonemes get a guaranteed lip gesture (rules.bilabial / rules.labiodental)
@@ -388,19 +389,6 @@ def _read_toml(name: str) -> tuple[dict, str]:
         raise ValidationError(f"{name}: {exc}") from None
 
 
-def language_files() -> list[str]:
-    """Language codes with a phoneme set (``en`` plus every ``phonemes_<lang>.toml``)."""
-    langs = ["en"]
-    try:
-        for res in _facedefs_dir().iterdir():
-            m = re.fullmatch(r"phonemes_([A-Za-z-]+)\.toml", res.name)
-            if m:
-                langs.append(m.group(1))
-    except OSError:  # pragma: no cover
-        pass
-    return sorted(set(langs))
-
-
 @functools.lru_cache(maxsize=2)
 def _espeak_ipa_table(section: str = "map") -> dict[str, str]:
     """``facedefs/espeak_ipa.toml``: espeak-ng mnemonics (``map``) or X-SAMPA (``xsampa``) -> IPA."""
@@ -456,8 +444,6 @@ def load_phoneme_set(lang: str = "en") -> PhonemeSet:
     if lang == "ipa":
         return _load_cached("ipa", None)
     if lang not in avail:
-        from .languages import resolve_language
-
         info = resolve_language(lang)
         return _load_cached(info.code, info.voice)
     return _load_cached(lang, None)
