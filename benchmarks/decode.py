@@ -1,7 +1,7 @@
 """Decoder speed (issue 5), printed as ratios measured in this one run.
 
 Model: 10k vertices, one FaceDefTables for each of the 66 low-level FAPs, 4 intervals each, every table moving
-the 10 % of vertices nearest a random centre (``mpeg4fa.model.build.synthetic_face``).  Stream: 10k frames,
+the 10 % of vertices nearest a random centre (``mpeg4fa.testing.faces.synthetic_face``).  Stream: 10k frames,
 all 66 FAPs transmitted in every frame.
 
 * batch decode time (compiled kernel, and the numpy GEMM backend) vs this machine's roofline — the first decode
@@ -31,7 +31,7 @@ from mpeg4fa.animate import buffers, kernel  # noqa: E402
 from mpeg4fa.animate.reference import reference_decode  # noqa: E402
 from mpeg4fa.fap.stream import FapStream  # noqa: E402
 from mpeg4fa.model import FaceModel  # noqa: E402
-from mpeg4fa.model.build import synthetic_face  # noqa: E402
+from mpeg4fa.testing.faces import synthetic_face  # noqa: E402
 
 
 def best(fn, repeat: int = 3) -> float:

@@ -2,7 +2,7 @@
 points), in MB/s and as a ratio to writing the same arrays with ``numpy.save`` (goals: GLB ≤ 3×, USD ≤ 10×).
 
 The animation is a 10,000-frame decode of the default model (``mpeg4fa.load_model()``) when this build has
-one, else a synthetic 10k-vertex, 120-target animation (``mpeg4fa.export.synthetic.large_animation``).
+one, else a synthetic 10k-vertex, 120-target animation (``mpeg4fa.testing.animations.large_animation``).
 Run: ``python benchmarks/export.py [--frames N]``.
 """
 
@@ -37,7 +37,7 @@ def make_animation(n_frames: int):
 
             model, what = FaceModel.from_scene(build_default_model()), "default model (authored in code)"
         except Exception as exc:  # no default model in this build
-            from mpeg4fa.export.synthetic import large_animation
+            from mpeg4fa.testing.animations import large_animation
 
             return large_animation(n_frames=n_frames), f"synthetic 10k vertices (no default model: {exc})"
     s = FapStream.empty(n_frames, fps=25.0)

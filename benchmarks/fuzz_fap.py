@@ -15,7 +15,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mpeg4fa.fap._fuzz import run  # noqa: E402
+from mpeg4fa.testing.fuzz_fap import run  # noqa: E402
 
 
 def main() -> int:

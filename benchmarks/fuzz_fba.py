@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mpeg4fa.errors import Mpeg4faError  # noqa: E402
 from mpeg4fa.fba import read_fba  # noqa: E402
-from mpeg4fa.fba._fuzz import mutate, seeds  # noqa: E402
+from mpeg4fa.testing.fuzz_fba import mutate, seeds  # noqa: E402
 
 
 def outcome(data: bytes, kernel: bool):

@@ -1,6 +1,6 @@
 """Long hostile-input fuzz run (issue #29): long tokens, amplification and mutations through every reader
 (scene + face model + one-frame decode, parse_fap on bytes, iter_fap on an unseekable pipe), under the
-fuzz memory budget (mpeg4fa._hostile.FUZZ_BUDGET) with warnings as errors.
+fuzz memory budget (mpeg4fa.testing.hostile.FUZZ_BUDGET) with warnings as errors.
 
 A *finding* is a foreign exception (anything but an Mpeg4faError), a warning escaping the library, or an
 input taking more than ``--slow`` CPU seconds per MB.  Prints the CPU, the inputs per reader and
@@ -19,7 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mpeg4fa import _hostile as H  # noqa: E402
+from mpeg4fa.testing import hostile as H  # noqa: E402
 from mpeg4fa.limits import Limits  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
 from _machine import cpu_model  # noqa: E402

@@ -18,7 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mpeg4fa.errors import Mpeg4faError  # noqa: E402
 from mpeg4fa.scene import parse  # noqa: E402
-from mpeg4fa.scene._fuzz import FUZZ_LIMITS, TOKENS, fuzz_once, mutate, seeds  # noqa: E402
+from mpeg4fa.testing.fuzz_scene import FUZZ_LIMITS, TOKENS, fuzz_once, mutate, seeds  # noqa: E402
 
 
 def main() -> int:

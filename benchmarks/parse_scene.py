@@ -22,7 +22,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mpeg4fa.scene import parse, write  # noqa: E402
-from mpeg4fa.scene.synth import big_face_text  # noqa: E402
+from mpeg4fa.testing.scenes import big_face_text  # noqa: E402
 
 TARGET_S = 0.2
 

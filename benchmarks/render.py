@@ -41,7 +41,7 @@ def animation():
         anim = mpeg4fa.decode(model, st, exact=False)
         what = f"default model ({sum(m.points.shape[1] for m in anim.meshes)} vertices)"
     except Exception as exc:  # no default model / decoder in this build
-        from mpeg4fa.render.synthetic import synthetic_head
+        from mpeg4fa.testing.heads import synthetic_head
 
         anim = synthetic_head(jaw=0.5 - 0.5 * np.cos(np.linspace(0, 4 * np.pi, N)),
                               yaw=0.2 * np.sin(np.linspace(0, 2 * np.pi, N)), resolution=72)

@@ -13,7 +13,7 @@ from mpeg4fa import decode
 from mpeg4fa.errors import ValidationError
 from mpeg4fa.fap.stream import FapStream
 from mpeg4fa.model import FaceModel
-from mpeg4fa.model.build import (D1_POINTS, face_def_mesh, face_def_tables, face_def_transform, face_scene,
+from mpeg4fa.testing.faces import (D1_POINTS, face_def_mesh, face_def_tables, face_def_transform, face_scene,
                                  feature_points_array, indexed_face_set, shape, transform)
 from mpeg4fa.scene import parse
 

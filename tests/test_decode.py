@@ -13,7 +13,7 @@ from mpeg4fa.animate import decode_iter, kernel
 from mpeg4fa.animate.reference import ell, reference_decode
 from mpeg4fa.fap.stream import FapStream
 from mpeg4fa.model import FaceModel
-from mpeg4fa.model.build import (D1_POINTS, face_def_mesh, face_def_tables, face_def_transform, face_scene,
+from mpeg4fa.testing.faces import (D1_POINTS, face_def_mesh, face_def_tables, face_def_transform, face_scene,
                                  feature_points_array, indexed_face_set, shape, synthetic_face, transform)
 
 FP = feature_points_array(D1_POINTS)

@@ -11,7 +11,7 @@ from mpeg4fa import decode
 from mpeg4fa.animate import buffers
 from mpeg4fa.fap.stream import FapStream
 from mpeg4fa.model import FaceModel
-from mpeg4fa.model.build import synthetic_face
+from mpeg4fa.testing.faces import synthetic_face
 
 BIG = (buffers.MIN_BYTES // 12 + 1, 1, 3)          # just above the pooling threshold (float32)
 

@@ -13,7 +13,7 @@ from mpeg4fa.cli import main
 from mpeg4fa.export.npz import read, write
 from mpeg4fa.fap.stream import FapStream
 from mpeg4fa.model import FaceModel
-from mpeg4fa.model.build import D1_POINTS, feature_points_array, synthetic_face
+from mpeg4fa.testing.faces import D1_POINTS, feature_points_array, synthetic_face
 
 FP = feature_points_array(D1_POINTS)
 PTS = ", ".join(" ".join(f"{v:g}" for v in p) for p in FP)
@@ -106,7 +106,7 @@ def test_cli_errors_leave_no_file(tmp_path, capsys):
 
 
 def test_npz_streams_chunks_for_several_meshes(tmp_path):
-    from mpeg4fa.model.build import transform
+    from mpeg4fa.testing.faces import transform
 
     sc = synthetic_face(300, faps=(3, 4), region=0.3, seed=1)
     fdp = sc.roots[0].fields["fdp"]
@@ -144,7 +144,7 @@ def test_cli_v20_divisor(tmp_path):
 
 def test_cli_d11_viseme_warning_position(tmp_path, capsys):
     """DECISIONS.md D11's worked example through the CLI: talk.fap:63:4 (the viseme_select1 token)."""
-    from mpeg4fa.model.build import face_def_mesh, face_def_tables, face_scene, indexed_face_set, shape
+    from mpeg4fa.testing.faces import face_def_mesh, face_def_tables, face_scene, indexed_face_set, shape
     from mpeg4fa.scene import save
 
     ifs = indexed_face_set(np.zeros((16, 3)), [0, 1, 2, -1], def_name="Lips")

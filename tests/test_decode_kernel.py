@@ -18,7 +18,7 @@ from mpeg4fa.animate.reference import ell
 from mpeg4fa.errors import UnsupportedError, ValidationError
 from mpeg4fa.fap.stream import FapStream
 from mpeg4fa.model import FaceModel
-from mpeg4fa.model.build import (D1_POINTS, face_def_mesh, face_def_tables, face_scene, feature_points_array,
+from mpeg4fa.testing.faces import (D1_POINTS, face_def_mesh, face_def_tables, face_scene, feature_points_array,
                                  indexed_face_set, shape, synthetic_face, transform)
 
 if not kernel.available():

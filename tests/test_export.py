@@ -16,7 +16,7 @@ from mpeg4fa.cli import main
 from mpeg4fa.errors import ExportError, UnsupportedError, ValidationError
 from mpeg4fa.export import FORMATS, ExportFormat, format_for, register_exporter, write
 from mpeg4fa.export import _common as C
-from mpeg4fa.export.synthetic import overlap, synthetic_animation
+from mpeg4fa.testing.animations import overlap, synthetic_animation
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +101,7 @@ def test_local_matrix_is_the_vrml_product(v, s):
 
     from scipy.spatial.transform import Rotation
 
-    from mpeg4fa.export.synthetic import _matrix
+    from mpeg4fa.testing.animations import _matrix
 
     q = np.array(v[6:10]) + [0, 0, 0, 6.0]                     # never zero
     q /= np.linalg.norm(q)

@@ -17,7 +17,7 @@ import pytest
 
 from mpeg4fa.errors import ExportError, ValidationError
 from mpeg4fa.export import write
-from mpeg4fa.export.synthetic import synthetic_animation
+from mpeg4fa.testing.animations import synthetic_animation
 
 ROOT = Path(__file__).resolve().parents[1]
 CHECKER = ROOT / "tools" / "gltf" / "check_gltf.cjs"
@@ -263,7 +263,7 @@ def test_max_targets_merges_equal_weight_tracks(tmp_path):
     c.weights = w
     # Expected points: the old baked points plus the chain's linear part applied to the local change,
     # with the chain from the synthetic builder's explicit scipy products (not the exporter's code).
-    from mpeg4fa.export.synthetic import _matrix
+    from mpeg4fa.testing.animations import _matrix
 
     change = (w[:, j_pp] - synthetic_animation(n_frames=8).coords[0].weights[:, j_pp])
     for mesh in a.meshes[:2]:
@@ -357,7 +357,7 @@ def test_random_animations_round_trip(tmp_path_factory, n_frames, n_targets, dat
     from scipy.spatial.transform import Rotation
 
     from mpeg4fa.animate.animation import AnimatedMesh, Animation, DeformedCoord, MorphTarget, TransformTrack
-    from mpeg4fa.export.synthetic import _matrix
+    from mpeg4fa.testing.animations import _matrix
 
     rng = np.random.default_rng(data.draw(st.integers(0, 2**31)))
     n = 5

@@ -10,7 +10,7 @@ import pytest
 
 from mpeg4fa.errors import ExportError
 from mpeg4fa.export import write
-from mpeg4fa.export.synthetic import synthetic_animation
+from mpeg4fa.testing.animations import synthetic_animation
 
 import pxr
 from pxr import Sdf, Usd, UsdGeom, UsdMedia, UsdSkel, UsdValidation  # noqa: E402

@@ -7,7 +7,7 @@ from __future__ import annotations
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mpeg4fa.fap._fuzz import check, run
+from mpeg4fa.testing.fuzz_fap import check, run
 
 from test_fap_read import mask_line
 

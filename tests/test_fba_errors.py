@@ -144,7 +144,7 @@ def test_file_errors_name_the_file(tmp_path):
 
 def test_fuzz_short():
     """Mutations of valid streams: every outcome is a FapStream or an mpeg4fa error."""
-    from mpeg4fa.fba._fuzz import mutate_and_read, seeds
+    from mpeg4fa.testing.fuzz_fba import mutate_and_read, seeds
 
     rng = np.random.default_rng(0)
     pool = seeds()

@@ -1,6 +1,6 @@
 """Hostile input (issue #29): every reproducer of the issue (except the node-type ones) as a regression test,
 the memory budget (mpeg4fa.limits), pipes, quiet decoding, and a short run of the hostile fuzz harness
-(mpeg4fa._hostile; the long run is benchmarks/fuzz_hostile.py)."""
+(mpeg4fa.testing.hostile; the long run is benchmarks/fuzz_hostile.py)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpeg4fa import _hostile as H
+from mpeg4fa.testing import hostile as H
 from mpeg4fa.errors import LimitError, Mpeg4faError, ParseError, ValidationError
 from mpeg4fa.fap import FapStream, format_fap, iter_fap, parse_fap, read_fap
 from mpeg4fa.limits import (MAX_NUMBER_CHARS, Limits, default_limits, limits_override, parse_size,
@@ -238,7 +238,7 @@ def test_interval_border_bomb_refused():
 def test_ten_tables_of_200k_borders_refused_under_the_default_budget():
     """Reproducer: 10 tables × 2·10⁵ interval borders (2·10⁶ morph targets) exhausted memory; refused from the
     field sizes, before compiling any table."""
-    from mpeg4fa.model import build as B
+    from mpeg4fa.testing import faces as B
     from mpeg4fa.model.facemodel import FaceModel
 
     sc = B.synthetic_face(n_vertices=100, faps=(3,), intervals=2)
@@ -255,7 +255,7 @@ def test_ten_tables_of_200k_borders_refused_under_the_default_budget():
 
 def test_decode_checks_output_size_before_allocating():
     from mpeg4fa.animate.decoder import decode
-    from mpeg4fa.model import build as B
+    from mpeg4fa.testing import faces as B
     from mpeg4fa.model.facemodel import FaceModel
 
     model = FaceModel.from_scene(B.synthetic_face(n_vertices=10_000, faps=(3,), intervals=2),
@@ -393,7 +393,7 @@ def test_fifo_inputs(tmp_path):
 # -------------------------------------------------------------------------------------------------- quiet
 
 def _extreme_model(scale: float):
-    from mpeg4fa.model import build as B
+    from mpeg4fa.testing import faces as B
     from mpeg4fa.model.facemodel import FaceModel
 
     sc = B.synthetic_face(n_vertices=100, faps=(3, 19), intervals=2)

@@ -14,7 +14,7 @@ import pytest
 
 from mpeg4fa.errors import ValidationError
 from mpeg4fa.model import FaceModel
-from mpeg4fa.model.build import (D1_POINTS, face_def_mesh, face_def_tables, face_scene, feature_points_array,
+from mpeg4fa.testing.faces import (D1_POINTS, face_def_mesh, face_def_tables, face_scene, feature_points_array,
                                  indexed_face_set, shape)
 from mpeg4fa.quality import calibrate_jaw_gain, closure_calibration, lip_vertices, mesh_quality
 from mpeg4fa.speech import Timings, lipsync, read_timings

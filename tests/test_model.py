@@ -10,7 +10,7 @@ import pytest
 
 from mpeg4fa.errors import ValidationError
 from mpeg4fa.model import FaceModel, load_model
-from mpeg4fa.model.build import (D1_POINTS, face_def_mesh, face_def_tables, face_scene, feature_points_array,
+from mpeg4fa.testing.faces import (D1_POINTS, face_def_mesh, face_def_tables, face_scene, feature_points_array,
                                  indexed_face_set, shape)
 from mpeg4fa.scene import parse
 from mpeg4fa.scene.nodes import Node

@@ -16,7 +16,7 @@ from mpeg4fa import spec
 from mpeg4fa.errors import ExportError, MissingDependencyError
 from mpeg4fa.render import camera as C
 from mpeg4fa.render import gl
-from mpeg4fa.render.synthetic import synthetic_head, uv_sphere
+from mpeg4fa.testing.heads import synthetic_head, uv_sphere
 
 SIZE = 160
 

@@ -22,7 +22,7 @@ def luma(img: np.ndarray) -> np.ndarray:
 def face(tmp_path_factory):
     from mpeg4fa.fap.stream import FapStream
     from mpeg4fa.fap.writer import write_fap
-    from mpeg4fa.render.synthetic import synthetic_head_vrml
+    from mpeg4fa.testing.heads import synthetic_head_vrml
 
     d = tmp_path_factory.mktemp("face")
     (d / "face.wrl").write_text(synthetic_head_vrml(resolution=40))

@@ -8,7 +8,7 @@ import pytest
 
 from mpeg4fa import spec
 from mpeg4fa.render.sheet import CAPS, FRACTION, sheet_entries, sheet_extremes, sheet_stream
-from mpeg4fa.render.synthetic import synthetic_head
+from mpeg4fa.testing.heads import synthetic_head
 
 
 def luma(img: np.ndarray) -> np.ndarray:

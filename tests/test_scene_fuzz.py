@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from mpeg4fa.errors import Mpeg4faError
 from mpeg4fa.scene import Node, Scene, ndt, nodespec, parse, scenes_equal, to_bifs, write
-from mpeg4fa.scene._fuzz import FUZZ_LIMITS, fuzz_once, mutate, seeds
+from mpeg4fa.testing.fuzz_scene import FUZZ_LIMITS, fuzz_once, mutate, seeds
 
 SEEDS = seeds()
 from mpeg4fa.scene.lexer import Lexer, _fast_convert

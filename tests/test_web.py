@@ -139,7 +139,7 @@ def test_stream_basis_beats_model_basis(all_faps):
 def test_profile_error_property(frames, k, model_basis):
     """Property (synthetic animation: shared Coordinate, split-sign weights, transforms): the reported error
     is the independent reconstruction's, at most k targets, and k ≥ the exact count reproduces exactly."""
-    from mpeg4fa.export.synthetic import synthetic_animation
+    from mpeg4fa.testing.animations import synthetic_animation
 
     anim = synthetic_animation(n_frames=frames)
     prof = web_profile(anim, k, basis="model" if model_basis else "stream")

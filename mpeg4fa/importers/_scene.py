@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model import build as B
+from ..scene import build as B
 from ..scene.nodes import Node, Scene
 
 
@@ -34,7 +34,7 @@ class MeshTable:
 
 def face_scene(parts: list[MeshPart], points: np.ndarray, tables: list[MeshTable], source: str,
                info: list[str] | None = None) -> Scene:
-    """A Scene with one Face (built with :mod:`mpeg4fa.model.build`).  ``points``: (84, 3) feature points in
+    """A Scene with one Face (built with :mod:`mpeg4fa.scene.build`).  ``points``: (84, 3) feature points in
     fdp_index order (D12)."""
     ifs_nodes = []
     shapes = []

@@ -35,8 +35,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import LimitError, Mpeg4faError
-from .limits import Limits, limits_override
+from ..errors import LimitError, Mpeg4faError
+from ..limits import Limits, limits_override
 
 #: memory budget for fuzzing (bytes): amplification beyond it must be refused with a LimitError
 FUZZ_BUDGET = 64 << 20
@@ -160,11 +160,11 @@ def amplifications(rng: random.Random, reader: str) -> tuple[str, bytes | str]:
 def mutations(rng: random.Random, reader: str) -> tuple[str, bytes | str]:
     """One mutated input: the project's scene/.fap mutators, sometimes with a long token spliced in."""
     if reader == "scene":
-        from .scene import _fuzz as sf
+        from . import fuzz_scene as sf
 
         text = sf.mutate(rng.choice(_scene_seeds()), rng)
     else:
-        from .fap import _fuzz as ff
+        from . import fuzz_fap as ff
 
         text = ff.mutate(rng, rng.choice(_fap_seeds(rng)))
     if rng.random() < 0.2:
@@ -183,7 +183,7 @@ _SEEDS: dict[str, list] = {}
 
 def _scene_seeds() -> list[str]:
     if "scene" not in _SEEDS:
-        from .scene import _fuzz as sf
+        from . import fuzz_scene as sf
 
         _SEEDS["scene"] = sf.seeds() + [use_bomb(3, 5), proto_bomb(3, 5), border_bomb(2, 5)]
     return _SEEDS["scene"]
@@ -191,7 +191,7 @@ def _scene_seeds() -> list[str]:
 
 def _fap_seeds(rng: random.Random) -> list[str]:
     if "fap" not in _SEEDS:
-        from .fap import _fuzz as ff
+        from . import fuzz_fap as ff
 
         _SEEDS["fap"] = ff.seeds(random.Random(0))
     return _SEEDS["fap"]
@@ -219,15 +219,15 @@ class Pipe(io.RawIOBase):
 
 
 def _read_scene(data: bytes | str) -> None:
-    from .animate.decoder import decode
-    from .model.facemodel import FaceModel
-    from .scene import parse
+    from ..animate.decoder import decode
+    from ..model.facemodel import FaceModel
+    from ..scene import parse
 
     scene = parse(data, "fuzz.wrl", limits=FUZZ_LIMITS)
     if not any(r.type == "Face" for r in scene.roots):
         return
     model = FaceModel.from_scene(scene, limits=FUZZ_LIMITS)
-    from .fap import FapStream
+    from ..fap import FapStream
 
     mask = np.zeros((2, 68), bool)
     mask[:, 2:] = True
@@ -238,13 +238,13 @@ def _read_scene(data: bytes | str) -> None:
 
 
 def _read_fap(data: bytes | str) -> None:
-    from .fap import parse_fap
+    from ..fap import parse_fap
 
     parse_fap(data, "fuzz.fap", limits=FUZZ_LIMITS)
 
 
 def _read_fap_pipe(data: bytes | str) -> None:
-    from .fap import iter_fap
+    from ..fap import iter_fap
 
     raw = data.encode("utf-8", "surrogatepass") if isinstance(data, str) else data
     for _ in iter_fap(Pipe(raw), chunk=1024):

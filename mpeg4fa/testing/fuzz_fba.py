@@ -7,8 +7,8 @@ import numpy as np
 
 from ..errors import Mpeg4faError
 from ..fap import FapStream
-from .reader import read_fba
-from .writer import encode_fba
+from ..fba.reader import read_fba
+from ..fba.writer import encode_fba
 
 
 def seeds() -> list[bytes]:

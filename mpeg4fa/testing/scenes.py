@@ -36,7 +36,7 @@ def big_face_text(side: int = 141, n_tables: int = 10, verts_per_table: int = 20
     pts, tris = grid_mesh(side)
     fp = rng.uniform(-50, 50, (84, 3))
     coord_index = np.column_stack([tris, -np.ones(len(tris), np.int64)])
-    out = ["#VRML V2.0 utf8", "# synthetic face (mpeg4fa.scene.synth)", "DEF FACE Face {", " fdp FDP {",
+    out = ["#VRML V2.0 utf8", "# synthetic face (mpeg4fa.testing.scenes)", "DEF FACE Face {", " fdp FDP {",
            "  featurePointsCoord Coordinate { point [", "      " + _fmt_rows(fp, "%.6g"), "  ] }",
            "  faceDefTables ["]
     borders = " ".join(str(b) for b in range(-(n_intervals // 2) * 100, (n_intervals - n_intervals // 2) * 100 + 1,

@@ -11,8 +11,8 @@ import random
 import re
 
 from ..errors import Mpeg4faError
-from .parser import Limits
-from .reader import parse
+from ..scene.parser import Limits
+from ..scene.reader import parse
 
 TOKENS = ["[", "]", "{", "}", '"', "#", ",", "DEF", "USE", "NULL", "PROTO", "EXTERNPROTO", "IS", "ROUTE", "TO",
           "field", "eventIn", "SFNode", "MFInt32", "nan", "-inf", "1e999", "0x7fffffff", "99999999999",
@@ -45,10 +45,10 @@ def every_node_text(seed: int = 0) -> str:
     set (small random values; node fields get a shared node of the right kind), for fuzz seeds."""
     import numpy as np
 
-    from . import nodespec
-    from .ndt import sample_type
-    from .nodes import Node, Scene, SFImage
-    from .writer import write
+    from ..scene import nodespec
+    from ..scene.ndt import sample_type
+    from ..scene.nodes import Node, Scene, SFImage
+    from ..scene.writer import write
 
     rng = np.random.default_rng(seed)
     leaf = Node("Group", def_name="Leaf")
@@ -140,8 +140,8 @@ def fuzz_once(text: str) -> BaseException | None:
     except Exception as exc:  # a crash: what the fuzzer looks for
         return exc
     try:
-        from .graph import scenes_equal
-        from .writer import write
+        from ..scene.graph import scenes_equal
+        from ..scene.writer import write
 
         again = parse(write(scene, scene.format, bifs=False), "rt.wrl", format=scene.format,
                       limits=Limits(max_depth=64, max_nodes=10_000, max_expanded_nodes=100_000,

@@ -15,8 +15,8 @@ from collections.abc import Iterator
 import numpy as np
 
 from ..errors import Mpeg4faError
-from .reader import iter_fap, parse_fap
-from .stream import FapStream
+from ..fap.reader import iter_fap, parse_fap
+from ..fap.stream import FapStream
 
 _TOKENS = [
     "0", "1", "-1", "2", "63", "64", "14", "15", "7", "-0", "+5", "0.5", ".5", "5.", "1e3", "1E-3", "1e999",
