@@ -67,12 +67,13 @@ fba = Extension(
     optional=True,
 )
 
-# The wheel ships the conformance *cases* (conformance/cases/ as the package mpeg4fa._conformance), not their
-# generator (conformance/*.py stays in the checkout).  Each case folder is listed as a package of its own so that
+# The wheel ships the conformance *cases* (conformance/cases/ as mpeg4fa.conformance.cases, the data of the
+# runner package mpeg4fa/conformance/), not their generator (conformance/*.py stays in the checkout).  Each case
+# folder is listed as a package of its own so that
 # setuptools ships its files on purpose (not as undeclared implicit packages, which it warns about).
 _cases = sorted(p.name for p in Path(__file__).resolve().parent.joinpath("conformance", "cases").iterdir()
                 if p.is_dir() and p.name.isidentifier())
-_case_packages = [f"mpeg4fa._conformance.{c}" for c in _cases]
+_case_packages = [f"mpeg4fa.conformance.cases.{c}" for c in _cases]
 # facedefs/ subfolders (prosody personalities, rig maps, ...) are data packages of mpeg4fa._facedefs
 _facedef_packages = sorted(f"mpeg4fa._facedefs.{p.name}" for p in
                            Path(__file__).resolve().parent.joinpath("facedefs").iterdir()
@@ -80,10 +81,10 @@ _facedef_packages = sorted(f"mpeg4fa._facedefs.{p.name}" for p in
 
 setup(
     packages=find_packages(include=["mpeg4fa", "mpeg4fa.*"]) + ["mpeg4fa.spec.data", "mpeg4fa._models",
-                                                              "mpeg4fa._facedefs", "mpeg4fa._conformance"]
+                                                              "mpeg4fa._facedefs", "mpeg4fa.conformance.cases"]
     + _facedef_packages + _case_packages + _vendor,
     package_dir={"mpeg4fa._models": "models", "mpeg4fa._facedefs": "facedefs",
-                 "mpeg4fa._conformance": "conformance/cases"},
+                 "mpeg4fa.conformance.cases": "conformance/cases"},
     # all package data is declared here (a [tool.setuptools.package-data] table in pyproject.toml would replace
     # this whole mapping, which is how the case folders were once left out of the wheel)
     package_data={

@@ -8,7 +8,8 @@ Pipeline (one sub-package per stage)::
       -> animate (FaceModel × FapStream -> Animation)
         -> export (NPZ, OBJ/PLY sequences, glTF morph targets, USD) / render (PNG, MP4)
     speech (phoneme timings -> coarticulation -> FapStream);  authoring / validate / importers build and
-    check models.
+    check models; conformance (the runner and its cases).  ``mpeg4fa.testing``: fixtures and fuzzers for
+    tests and benchmarks (the library never imports it).
 
 The library is quiet: it raises :class:`mpeg4fa.errors.Mpeg4faError` subclasses and reports warnings as
 diagnostics; only the CLI prints.

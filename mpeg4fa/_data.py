@@ -1,7 +1,7 @@
 """Where the package's data folders are: ``models/`` (the default face), ``facedefs/`` (recipes, phoneme
 sets) and ``conformance/`` (the suite).  A wheel ships them as the packages ``mpeg4fa._models``,
-``mpeg4fa._facedefs`` and ``mpeg4fa._conformance`` (setup.py: the last is ``conformance/cases/``, the case
-folders alone, without their generator); a source checkout has them as top-level folders beside ``mpeg4fa/``."""
+``mpeg4fa._facedefs`` and ``mpeg4fa.conformance.cases`` (setup.py: the last is ``conformance/cases/``, the
+case folders alone, without their generator, as the data of the runner package ``mpeg4fa.conformance``); a source checkout has them as top-level folders beside ``mpeg4fa/``."""
 
 from __future__ import annotations
 
@@ -10,6 +10,8 @@ from importlib.resources.abc import Traversable
 from pathlib import Path
 
 FOLDERS = ("models", "facedefs", "conformance")
+#: the package each data folder is installed as
+PACKAGES = {"models": "mpeg4fa._models", "facedefs": "mpeg4fa._facedefs", "conformance": "mpeg4fa.conformance.cases"}
 
 
 def data_dir(name: str) -> Traversable:
@@ -18,7 +20,7 @@ def data_dir(name: str) -> Traversable:
     if name not in FOLDERS:
         raise ValueError(f"unknown data folder {name!r}")
     try:
-        return resources.files(f"mpeg4fa._{name}")
+        return resources.files(PACKAGES[name])
     except ModuleNotFoundError:
         base = Path(__file__).resolve().parent.parent / name
         return base / "cases" if name == "conformance" else base

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpeg4fa import conform
+from mpeg4fa import conformance as conform
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = conform.find_cases(ROOT / "conformance" / "cases")

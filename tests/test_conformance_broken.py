@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from mpeg4fa import conform
+from mpeg4fa import conformance as conform
 
 ROOT = Path(__file__).resolve().parents[1]
 SUITE = ROOT / "conformance"
@@ -93,7 +93,7 @@ def test_broken_external_decoder_is_caught(tmp_path, mode, must_fail, must_pass,
 
 
 def test_crashing_decoder_is_an_error_not_a_crash(monkeypatch):
-    import mpeg4fa.conform as c
+    import mpeg4fa.conformance.runner as c
 
     def boom(*a, **k):
         raise RuntimeError("decoder bug")
@@ -103,4 +103,4 @@ def test_crashing_decoder_is_an_error_not_a_crash(monkeypatch):
     assert r.status == "error" and "decoder bug" in r.message
     r = c.run_case(c.find_cases(SUITE, r"^d02_err_displacement_count$")[0])
     assert r.status == "error"
-    assert sys.modules["mpeg4fa.conform"] is c
+    assert sys.modules["mpeg4fa.conformance.runner"] is c

@@ -15,7 +15,7 @@ from conformance import reference as ref
 from conformance.build import one_face, stream
 from conformance.emit import fap_bytes, scene_text
 from conformance.model import Mesh, MeshEntry, Shape, Table, Xf, XfEntry
-from mpeg4fa import conform
+from mpeg4fa import conformance as conform
 
 small = st.floats(-2, 2, allow_nan=False).map(lambda x: round(x, 3))
 vec3 = st.tuples(small, small, small)

@@ -21,7 +21,7 @@ def conformance(directory: str | None, decoder: str | None, select: str | None, 
                 failures_only: bool, as_json: bool) -> None:
     """Run every conformance case (DIR: a suite or case folder; default: the bundled suite) and print a
     table of case, clause, result and max error, then totals.  Exit status 1 if any case fails."""
-    from .. import conform
+    from .. import conformance as conform
 
     if decoder == "mpeg4fa-cli":
         decoder = conform.MPEG4FA_CLI

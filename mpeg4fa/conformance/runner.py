@@ -1,4 +1,5 @@
-"""The conformance runner: load the cases of ``conformance/cases`` and check a decoder against them.
+"""The conformance runner: load the cases (``conformance/cases`` of the checkout, shipped as the package data
+``mpeg4fa.conformance.cases``) and check a decoder against them.
 
 A case folder holds ``case.toml`` (what it tests, options, tolerance), ``scene.wrl`` or ``scene.bt``, usually
 ``stream.fap``, and either ``expected.npz`` (positive case) or ``expected_error.toml`` (negative case).
@@ -100,15 +101,15 @@ class CaseResult:
 # ----------------------------------------------------------------------------------------------- loading
 
 def default_root() -> Path:
-    """The suite's cases: the installed package ``mpeg4fa._conformance``, or ``conformance/cases`` of a checkout."""
-    from ._data import data_path
+    """The suite's cases: the installed package data ``mpeg4fa.conformance.cases``, or ``conformance/cases`` of a checkout."""
+    from .._data import data_path
 
     return data_path("conformance")
 
 
 def load_case(path: Path) -> ConformanceCase:
     """Read one case folder."""
-    from .errors import ValidationError
+    from ..errors import ValidationError
 
     toml_path = path / "case.toml"
     try:
@@ -133,7 +134,7 @@ def load_case(path: Path) -> ConformanceCase:
 
 def find_cases(root: Path | str | None = None, select: str | None = None) -> list[ConformanceCase]:
     """All case folders under ``root`` (sorted by name); ``select``: a regular expression on the name."""
-    from .errors import ValidationError
+    from ..errors import ValidationError
 
     base = Path(root) if root is not None else default_root()
     if (base / "cases").is_dir():
@@ -241,10 +242,10 @@ def _has_var_kw(fn: Callable) -> bool:
 def decode_in_process(scene: Path, stream: Path | None, options: Mapping[str, Any]) -> dict[str, np.ndarray]:
     """Decode with mpeg4fa's Python API: ``scene.load`` → ``FaceModel.from_scene`` → ``read_fap`` →
     ``decode``.  Each option goes to every stage that has a parameter of that name (the rest to ``decode``)."""
-    from . import decode as api_decode
-    from .fba.streams import read_stream as read_fap   # .fap or FBA bitstream (by its start code)
-    from .model import FaceModel
-    from .scene import load as load_scene
+    from .. import decode as api_decode
+    from ..fba.streams import read_stream as read_fap   # .fap or FBA bitstream (by its start code)
+    from ..model import FaceModel
+    from ..scene import load as load_scene
 
     stages: list[Callable] = [load_scene, FaceModel.from_scene, read_fap, api_decode]
     kw: list[dict[str, Any]] = [{} for _ in stages]
@@ -363,7 +364,7 @@ def run_case(case: ConformanceCase, decoder: str | None = None,
 
     override: options merged over the case's own (used to test that a wrongly configured decoder fails).
     """
-    from .errors import Mpeg4faError
+    from ..errors import Mpeg4faError
 
     t0 = time.perf_counter()
     res = CaseResult(case.name, case.clause, case.title, case.kind, "error")
