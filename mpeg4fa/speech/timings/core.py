@@ -6,7 +6,8 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, field
-from typing import Callable
+from collections.abc import Callable, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -100,8 +101,9 @@ class Timings:
 
 
 # ------------------------------------------------------------------------------------------------------------
-# helpers
+# helpers shared by the format modules
 def decode_text(data: bytes, source: str) -> str:
+    """A timing file's bytes as text: UTF-16 with a BOM, else UTF-8 (BOM dropped); at most MAX_BYTES."""
     if len(data) > MAX_BYTES:
         raise LimitError(f"file is {len(data)} bytes; the limit is {MAX_BYTES}", source=source, byte_offset=0)
     try:
@@ -113,6 +115,8 @@ def decode_text(data: bytes, source: str) -> str:
 
 
 def number(tok: str, doc: str, pos: int, source: str, what: str) -> float:
+    """``tok`` (found at character ``pos`` of ``doc``) as a finite float; a positioned ParseError naming
+    ``what`` otherwise."""
     try:
         x = float(tok)
     except ValueError:
@@ -125,7 +129,7 @@ def number(tok: str, doc: str, pos: int, source: str, what: str) -> float:
 _EOL = re.compile(r"\r\n|\r|\n")
 
 
-def lines(doc: str):
+def lines(doc: str) -> Iterator[tuple[int, str]]:
     """(line_start_offset, line_text) for every line (LF, CRLF or CR)."""
     pos, n = 0, len(doc)
     while pos <= n:
@@ -138,12 +142,17 @@ def lines(doc: str):
         pos = m.end()
 
 
-def tokens(text: str, base: int):
+def tokens(text: str, base: int) -> Iterator[tuple[int, str]]:
+    """(offset in the document, token) of the whitespace-separated tokens of ``text``, which starts at
+    document offset ``base``."""
     for m in re.finditer(r"\S+", text):
         yield base + m.start(), m.group(0)
 
 
-def finish(labels, starts, ends, poss, doc, source, alphabet, **kw) -> Timings:
+def finish(labels: list[str], starts: list[float], ends: list[float], poss: list[int], doc: str, source: str,
+           alphabet: str, **kw: Any) -> Timings:
+    """The checked :class:`Timings` of parallel lists (``poss``: each label's character offset in ``doc``,
+    turned into 1-based (line, col)); ``kw`` goes to the constructor (bookmarks, words, duration)."""
     if len(labels) > MAX_SEGMENTS:
         raise LimitError(f"more than {MAX_SEGMENTS} segments", source=source, line=1, col=1)
     line_starts = np.array([0] + [m.end() for m in _EOL.finditer(doc)], np.int64)
@@ -156,6 +165,7 @@ def finish(labels, starts, ends, poss, doc, source, alphabet, **kw) -> Timings:
 
 
 def is_num(tok: str) -> bool:
+    """Whether ``tok`` reads as a float."""
     try:
         float(tok)
         return True
