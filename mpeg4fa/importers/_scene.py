@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from typing import Any
+
 import numpy as np
 
 from ..scene import build as B
@@ -41,7 +43,7 @@ def face_scene(parts: list[MeshPart], points: np.ndarray, tables: list[MeshTable
     for p in parts:
         coord_index = np.hstack([np.asarray(p.faces, np.int64).reshape(-1, 3),
                                  -np.ones((len(p.faces), 1), np.int64)]).ravel()
-        extra = {"creaseAngle": 1.5}
+        extra: dict[str, Any] = {"creaseAngle": 1.5}
         if p.texcoords is not None:
             extra["texCoord"] = Node("TextureCoordinate", {"point": np.asarray(p.texcoords, float)})
         ifs = B.indexed_face_set(p.points, coord_index, def_name=p.name, **extra)

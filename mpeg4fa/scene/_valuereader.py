@@ -5,7 +5,7 @@ types (bracketed MF fields in bulk with numpy, ``lexer.bulk_numbers``).  A mixin
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -14,9 +14,21 @@ from .lexer import short
 from .nodespec import ARITY
 from .values import SFImage
 
+if TYPE_CHECKING:
+    from ..errors import ParseError
+    from ..limits import Limits
+    from .lexer import Lexer
+
 
 class ValueReader:
     """Plain-value reading for :class:`~mpeg4fa.scene.parser.Parser` (see the module docstring)."""
+
+    lx: Lexer            # the parser's, set in Parser.__init__
+    format: str
+    limits: Limits
+
+    def err(self, msg: str, pos: int, cls: type[ParseError] = ...) -> ParseError:   # Parser.err
+        raise NotImplementedError
 
     def _plain_value(self, ftype: str, what: str) -> Any:
         lx = self.lx
@@ -61,7 +73,7 @@ class ValueReader:
         p = lx.skip()
         if p < lx.n and lx.text[p] == "[":
             lx.pos = p + 1
-            out = []
+            out: list[Any] = []
             while True:
                 q = lx.skip()
                 if q < lx.n and lx.text[q] == "]":
@@ -77,9 +89,9 @@ class ValueReader:
     def _sfimage(self, what: str) -> SFImage:
         lx = self.lx
         p = lx.skip()
-        w = lx.number(True, what + " width")
-        h = lx.number(True, what + " height")
-        c = lx.number(True, what + " components")
+        w = int(lx.number(True, what + " width"))       # is_int=True: the lexer returns ints
+        h = int(lx.number(True, what + " height"))
+        c = int(lx.number(True, what + " components"))
         if w < 0 or h < 0 or not 0 <= c <= 4 or (w * h and not c):
             raise self.err(f"{what}: bad image header {w} {h} {c} (components must be 1..4)", p)
         count = w * h

@@ -22,7 +22,7 @@ def coordinate(points: Any) -> Node:
     return Node("Coordinate", {"point": np.asarray(points, np.float64).reshape(-1, 3)})
 
 
-def indexed_face_set(points: Any, coord_index: Sequence[int], def_name: str | None = None,
+def indexed_face_set(points: Any, coord_index: Sequence[int] | np.ndarray, def_name: str | None = None,
                      coord: Node | None = None, **fields: Any) -> Node:
     f = {"coord": coord if coord is not None else coordinate(points),
          "coordIndex": np.asarray(coord_index, np.int64)}
@@ -46,7 +46,7 @@ def transform(children: Sequence[Node], def_name: str | None = None, **fields: A
     return Node("Transform", f, def_name=def_name)
 
 
-def face_def_mesh(ifs: Node, borders: Sequence[int], coord_index: Sequence[int], displacements: Any) -> Node:
+def face_def_mesh(ifs: Node, borders: Sequence[int] | np.ndarray, coord_index: Sequence[int] | np.ndarray, displacements: Any) -> Node:
     return Node("FaceDefMesh", {"faceSceneGraphNode": ifs, "intervalBorders": np.asarray(borders, np.int64),
                                 "coordIndex": np.asarray(coord_index, np.int64),
                                 "displacements": np.asarray(displacements, np.float64).reshape(-1, 3)})

@@ -146,7 +146,7 @@ class Parser(ValueReader):
         return off + pos.col - 1
 
     def _g_statements(self, scope: _Scope, out: list[Node], end: str | None,
-                      toplevel: bool = False) -> Generator:
+                      toplevel: bool = False) -> Generator[Any, Any, Any]:
         """Statements until ``end`` (']' or '}') or end of file (``end`` None)."""
         lx = self.lx
         text = lx.text
@@ -236,7 +236,7 @@ class Parser(ValueReader):
             raise self.err(f"ROUTE connects {types[0]} {src} to {types[1]} {dst}: the types must be equal", dp)
         scope.routes.append(Route(parts[0], parts[1], parts[2], parts[3], self.sp(wp)))
 
-    def _interface_decl(self, allow_default: bool, decl_scope: _Scope | None) -> Generator:
+    def _interface_decl(self, allow_default: bool, decl_scope: _Scope | None) -> Generator[Any, Any, Any]:
         """One ``access type name [default]`` declaration → FieldSpec (generator: defaults may hold nodes)."""
         lx = self.lx
         access, ap = lx.word("field, exposedField, eventIn or eventOut")
@@ -252,7 +252,7 @@ class Parser(ValueReader):
             default = yield self._g_value(spec, f"{name} ({ftype})", decl_scope or _Scope(), None)
         return FieldSpec(name, ftype, default, access)
 
-    def _g_proto(self, scope: _Scope, wp: int) -> Generator:
+    def _g_proto(self, scope: _Scope, wp: int) -> Generator[Any, Any, Any]:
         lx = self.lx
         name, np_ = lx.ident("a PROTO name")
         if name in nodespec.NODE_SPECS:
@@ -301,7 +301,7 @@ class Parser(ValueReader):
         self.size[id(scope.protos[name])] = 1
 
     # -- nodes ----------------------------------------------------------------------------------------------
-    def _g_node(self, scope: _Scope, allow_null: bool) -> Generator:
+    def _g_node(self, scope: _Scope, allow_null: bool) -> Generator[Any, Any, Any]:
         lx = self.lx
         word, wp = lx.word("a node")
         if word == "NULL":
@@ -356,7 +356,7 @@ class Parser(ValueReader):
             return iface[alias]
         raise self.err(f"unknown field {short(name)!r} in {node.type}", np_)
 
-    def _g_body(self, node: Node, scope: _Scope, wp: int) -> Generator:
+    def _g_body(self, node: Node, scope: _Scope, wp: int) -> Generator[Any, Any, Any]:
         lx = self.lx
         text = lx.text
         while True:
@@ -458,7 +458,7 @@ class Parser(ValueReader):
             raise self.err(f"{spec.name} {value} is outside {lo}..{hi}", vp)
 
     # -- values -------------------------------------------------------------------------------------------
-    def _g_value(self, spec: FieldSpec, what: str, scope: _Scope, parent: Node | None) -> Generator:
+    def _g_value(self, spec: FieldSpec, what: str, scope: _Scope, parent: Node | None) -> Generator[Any, Any, Any]:
         ftype = spec.type
         lx = self.lx
         if ftype == "SFNode":

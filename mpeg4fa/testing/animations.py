@@ -87,7 +87,7 @@ def synthetic_animation(n_frames: int = 12, nx: int = 6, ny: int = 5, fps: float
     # FAP 3 open_jaw, one interval [0 1000].
     p3 = 600.0 * np.sin(2 * np.pi * u) ** 2
     targets.append(MorphTarget("fap03_open_jaw_m0_i0", 3, 0, 0, 0.0, 1000.0, lower.astype(np.int64),
-                               np.tile(np.float32([0, -0.001 * s4 * 30, 0.0002]), (len(lower), 1))))
+                               np.tile(np.array([0, -0.001 * s4 * 30, 0.0002], np.float32), (len(lower), 1))))
     weights.append(overlap(p3, 0.0, 1000.0))
     # Viseme 1 (PP) blend b in 0..63 on a few vertices, never used target (viseme 10) stays zero.
     b = 63.0 * u
@@ -101,16 +101,16 @@ def synthetic_animation(n_frames: int = 12, nx: int = 6, ny: int = 5, fps: float
     skin_coord = DeformedCoord(skin, targets, np.stack(weights, 1))
 
     eye, eye_f = _grid(3, 3, 1.0)
-    eye = eye + np.float32([3.0, 4.0, 3.0])
+    eye = eye + np.array([3.0, 4.0, 3.0], np.float32)
     eye_coord = DeformedCoord(eye, [], np.zeros((n_frames, 0)))
 
     # Transforms: Head (parent -1) and Jaw (child of Head).
     yaw = Rotation.from_rotvec(np.outer(0.4 * np.sin(2 * np.pi * u), [0, 1, 0])).as_quat()
-    head = TransformTrack("Head", -1, np.float64([0, -10, 0]), np.float64([0, 0, 1, 0.3]),
+    head = TransformTrack("Head", -1, np.array([0, -10, 0], np.float64), np.array([0, 0, 1, 0.3], np.float64),
                           np.tile([0.0, 1.0, 0.5], (n_frames, 1)), yaw, np.tile([1.1, 0.9, 1.0], (n_frames, 1)),
                           True)
     pitch = Rotation.from_rotvec(np.outer(0.3 * u, [1, 0.2, 0])).as_quat()
-    jaw = TransformTrack("Jaw", 0, np.float64([0, -5, 2]), np.float64([1, 1, 0, 0.7]),
+    jaw = TransformTrack("Jaw", 0, np.array([0, -5, 2], np.float64), np.array([1, 1, 0, 0.7], np.float64),
                          np.stack([0 * u, -0.5 * u, 0.2 * u], 1) + [0, 0.2, 0], pitch,
                          np.stack([1 + 0.1 * u, 1 - 0.05 * u, 1 + 0 * u], 1), True)
     transforms = [head, jaw]
@@ -125,6 +125,7 @@ def synthetic_animation(n_frames: int = 12, nx: int = 6, ny: int = 5, fps: float
 
     def local(coord: DeformedCoord, t: int) -> np.ndarray:
         p = coord.neutral.astype(np.float64).copy()
+        assert coord.weights is not None   # this fixture's coords have weights
         for j, tg in enumerate(coord.targets):
             p[tg.indices] += coord.weights[t, j] * tg.deltas.astype(np.float64)
         return p
@@ -139,16 +140,16 @@ def synthetic_animation(n_frames: int = 12, nx: int = 6, ny: int = 5, fps: float
     skin_local = [local(skin_coord, t) for t in range(n_frames)]
     eye_local = [eye.astype(np.float64)] * n_frames
     teeth, teeth_f = _grid(4, 2, 2.0)
-    teeth = teeth + np.float32([0, -6, 4])
+    teeth = teeth + np.array([0, -6, 4], np.float32)
     meshes = [
-        AnimatedMesh("Skin", skin_f, baked(skin_local, 1), coord=0, transform=1, color=np.float64([0.9, 0.7, 0.6])),
+        AnimatedMesh("Skin", skin_f, baked(skin_local, 1), coord=0, transform=1, color=np.array([0.9, 0.7, 0.6], np.float64)),
         AnimatedMesh("Skin copy", skin_f, baked(skin_local, 0), coord=0, transform=0,
-                     color=np.float64([0.5, 0.5, 0.9])),
+                     color=np.array([0.5, 0.5, 0.9], np.float64)),
         AnimatedMesh("Eye", eye_f, baked(eye_local, 0), coord=1, transform=0, color=None,
                      vertex_colors=np.linspace(0, 1, len(eye) * 3, dtype=np.float32).reshape(-1, 3),
                      texcoords=(eye[:, :2] - eye[:, :2].min(0)).astype(np.float32) / 2.0),
         AnimatedMesh("Teeth", teeth_f, baked([teeth.astype(np.float64)] * n_frames, 1), coord=-1, transform=1,
-                     color=np.float64([1.0, 1.0, 0.95])),
+                     color=np.array([1.0, 1.0, 0.95], np.float64)),
     ]
     return Animation(frames, times, fps, meshes, [skin_coord, eye_coord], transforms,
                      meta={"model": "synthetic", "stream": "synthetic"})

@@ -48,10 +48,10 @@ def box(lo, hi) -> tuple[np.ndarray, np.ndarray]:
     c = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
     pts = lo + c * (hi - lo)
     quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
-    faces = []
+    tris: list[tuple[int, int, int]] = []
     for a, b, cc, d in quads:
-        faces += [(a, b, cc), (a, cc, d)]
-    faces = np.array(faces)
+        tris += [(a, b, cc), (a, cc, d)]
+    faces = np.array(tris)
     p = pts[faces]
     nrm = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     flip = np.einsum("ij,ij->i", nrm, p.mean(1) - pts.mean(0)) < 0

@@ -6,17 +6,24 @@ from __future__ import annotations
 import json
 import math
 import re
+from typing import Any
 
 from ...errors import ParseError
 from .core import LAST_EVENT_S, Timings, finish
 
 
-def json_items(doc: str, source: str) -> list[tuple[object, int]]:
+def _skip(ws: re.Pattern[str], doc: str, pos: int) -> int:
+    """Index of the first character at or after ``pos`` that ``ws`` (zero or more blanks) does not take."""
+    m = ws.match(doc, pos)
+    return m.end() if m else pos
+
+
+def json_items(doc: str, source: str) -> list[tuple[Any, int]]:
     """Objects of a JSON array, or of JSON lines, with their character offsets."""
     dec = json.JSONDecoder()
     ws = re.compile(r"[ \t\r\n]*")
-    pos = ws.match(doc, 0).end()
-    items: list[tuple[object, int]] = []
+    pos = _skip(ws, doc, 0)
+    items: list[tuple[Any, int]] = []
 
     def decode(p: int):
         try:
@@ -25,18 +32,18 @@ def json_items(doc: str, source: str) -> list[tuple[object, int]]:
             raise ParseError(f"invalid JSON: {exc.msg}", doc, exc.pos, source) from None
 
     if pos < len(doc) and doc[pos] == "[":
-        pos = ws.match(doc, pos + 1).end()
+        pos = _skip(ws, doc, pos + 1)
         if pos < len(doc) and doc[pos] == "]":
             return items
         while True:
             obj, end = decode(pos)
             items.append((obj, pos))
-            pos = ws.match(doc, end).end()
+            pos = _skip(ws, doc, end)
             if pos < len(doc) and doc[pos] == ",":
-                pos = ws.match(doc, pos + 1).end()
+                pos = _skip(ws, doc, pos + 1)
                 continue
             if pos < len(doc) and doc[pos] == "]":
-                pos = ws.match(doc, pos + 1).end()
+                pos = _skip(ws, doc, pos + 1)
                 break
             raise ParseError("expected ',' or ']' in the JSON array", doc, pos, source)
         if pos != len(doc):
@@ -45,7 +52,7 @@ def json_items(doc: str, source: str) -> list[tuple[object, int]]:
     while pos < len(doc):  # JSON lines
         obj, end = decode(pos)
         items.append((obj, pos))
-        pos = ws.match(doc, end).end()
+        pos = _skip(ws, doc, end)
     return items
 
 
