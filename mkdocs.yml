@@ -15,6 +15,7 @@ markdown_extensions:
       permalink: true
 nav:
   - Home: index.md
+  - Command line: cli.md
   - Scenes: scene.md
   - FAP streams: fap.md
   - Decoder: decoder.md

@@ -38,15 +38,10 @@ from typing import Any
 
 import numpy as np
 
-#: CLI flag of each decoder option (DECISIONS "Options at a glance").
-OPTION_FLAGS: dict[str, str] = {
-    "fapu": "--fapu", "displacement_order": "--displacement-order", "beyond": "--beyond",
-    "table_units": "--table-units", "transform_units": "--transform-units",
-    "highlevel_amplitude": "--highlevel-amplitude", "unmasked": "--unmasked", "mirror": "--mirror",
-    "fit": "--fit", "scene_format": "--scene-format", "face": "--face", "range_check": "--range-check",
-    "v20_divisor": "--v20-divisor", "alphabet_defaults": "--alphabet-defaults",
-    "legacy_start_codes": "--legacy-start-codes", "strict_bifs": "--strict-bifs",
-}
+from . import options as _options
+
+#: CLI flag of each decoder option (from the one table, :data:`mpeg4fa.options.OPTIONS`).
+OPTION_FLAGS: dict[str, str] = {o.name: o.cli for o in _options.OPTIONS.values()}
 
 #: The default external command: mpeg4fa's own CLI.
 MPEG4FA_CLI = "{python} -m mpeg4fa decode {stream} --model {scene} -o {out} --no-progress --quiet {options}"
@@ -272,26 +267,8 @@ def decode_in_process(scene: Path, stream: Path | None, options: Mapping[str, An
 
 def options_to_cli(options: Mapping[str, Any]) -> list[str]:
     """Case options as CLI flags: ``--beyond clamp``, ``--fapu ES0=69,IRISD0=16,...``, ``--strict-bifs``
-    (True; False is left out), ``--mirror on|off|lr|io`` (mpeg4fa decode's spelling)."""
-    args: list[str] = []
-    for name, value in options.items():
-        flag = OPTION_FLAGS.get(name, "--" + name.replace("_", "-"))
-        if name == "fapu" and isinstance(value, Mapping):
-            args += [flag, ",".join(f"{k}={_num(v)}" for k, v in value.items())]
-        elif name == "mirror":
-            args += [flag, {True: "on", False: "off"}.get(value, str(value))]
-        elif isinstance(value, bool):
-            if value:
-                args.append(flag)
-        elif value is None:
-            continue
-        else:
-            args += [flag, _num(value) if isinstance(value, (int, float)) else str(value)]
-    return args
-
-
-def _num(v: float) -> str:
-    return str(int(v)) if float(v).is_integer() else repr(float(v))
+    (True; False is left out), ``--mirror on|off|lr|io`` (mpeg4fa decode's spelling): :func:`mpeg4fa.options.to_cli`."""
+    return _options.to_cli(options)
 
 
 def external_command(template: str, scene: Path, stream: Path | None, out: Path,

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import spec
+from .. import options as _options, spec
 from ..errors import Diagnostic, ValidationError
 from ..fap.stream import FapStream
 from ..model import tables as _tab
@@ -25,24 +25,14 @@ from .plan import _Plan, _plan
 
 DEFAULT_CHUNK = 1024
 #: batch-geometry backends: "auto" = the compiled kernel when it was built, else "numpy" (GEMMs); same results
-BACKENDS = ("auto", "kernel", "numpy")
-
-
-def _check_choice(name: str, value: Any, choices: tuple, decision: str) -> None:
-    if value not in choices:
-        raise ValidationError(f"{name} must be one of {', '.join(map(repr, choices))}, not {value!r} ({decision})")
+BACKENDS = _options.choices("backend")
+#: the decode options (``mpeg4fa.options``, stage "decode"): unmasked, beyond, table_units, ... backend
+DECODE_OPTIONS = _options.names("decode")
 
 
 def _check_options(opts: dict[str, Any]) -> None:
-    _check_choice("unmasked", opts["unmasked"], _val.UNMASKED, "D6")
-    _check_choice("beyond", opts["beyond"], ("extrapolate", "clamp"), "D3")
-    _check_choice("table_units", opts["table_units"], ("fapu", "model"), "D3")
-    _check_choice("transform_units", opts["transform_units"], ("fapu", "model"), "D4")
-    _check_choice("highlevel_amplitude", opts["highlevel_amplitude"], ("raw", "unit"), "D5")
-    _check_choice("range_check", opts["range_check"], _val.RANGE_CHECK, "D10")
-    _check_choice("backend", opts["backend"], BACKENDS, "issue 5: compiled kernel or numpy GEMMs")
-    if opts["mirror"] not in (False, True, "lr", "io"):
-        raise ValidationError(f"mirror must be False, True, 'lr' or 'io', not {opts['mirror']!r} (D7)")
+    """Each option's value checked against the one table (a bad value names its decision)."""
+    _options.checked(opts)
 
 
 def _missing_table_warnings(model: FaceModel, stream: FapStream, amp: np.ndarray,
@@ -140,12 +130,8 @@ def _check_missing_fapu(plan: _Plan, amp: np.ndarray) -> None:
 
 
 def _defaults(**kw: Any) -> dict[str, Any]:
-    opts = {"unmasked": "hold", "beyond": "extrapolate", "table_units": "fapu", "transform_units": "fapu",
-            "highlevel_amplitude": "raw", "mirror": False, "range_check": "default", "strict_bifs": False,
-            "backend": "auto"}
-    unknown = set(kw) - set(opts)
-    if unknown:
-        raise TypeError(f"unknown decode option(s): {', '.join(sorted(unknown))}")
+    opts = _options.defaults("decode")
+    _options.check_keywords("decode", kw, opts)
     opts.update(kw)
     _check_options(opts)
     return opts
@@ -278,12 +264,16 @@ def _decode_pieces(model: FaceModel, pieces: Iterable[FapStream], chunk: int, ex
 def decode(model: FaceModel, stream: FapStream | None = None, *, unmasked: str = "hold",
            beyond: str = "extrapolate", table_units: str = "fapu", transform_units: str = "fapu",
            highlevel_amplitude: str = "raw", mirror: bool | str = False, range_check: str = "default",
-           strict_bifs: bool = False, exact: bool = True, backend: str = "auto") -> Animation:
+           strict_bifs: bool = False, exact: bool = True, backend: str = "auto", **unknown: Any) -> Animation:
     """Decode ``stream`` on ``model`` (see the module docstring and DECISIONS.md D3–D7, D9–D11, D16, D17).
 
     ``stream=None`` decodes the scene's FAP node as one frame (D17).  Returns an :class:`Animation` with
     (T, N, 3) float32 Face-frame points per mesh instance, and (``exact=True``) the morph-target form.
+    The options are those of :data:`mpeg4fa.options.OPTIONS` (stage "decode"); an unknown keyword raises
+    :class:`mpeg4fa.options.OptionError` naming the valid ones.
     """
+    if unknown:
+        _options.check_keywords("decode", unknown, DECODE_OPTIONS + ("exact",))
     opts = dict(unmasked=unmasked, beyond=beyond, table_units=table_units, transform_units=transform_units,
                 highlevel_amplitude=highlevel_amplitude, mirror=mirror, range_check=range_check,
                 strict_bifs=strict_bifs, backend=backend)

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import spec
+from .. import options as _options, spec
 from ..errors import ValidationError
 from ..fap.stream import FapStream
 from ..model import tables as _tab
 
-UNMASKED = ("hold", "zero", "interpolate")
-RANGE_CHECK = ("default", "strict", "lenient")
+UNMASKED = _options.choices("unmasked")          # D6 (the table: mpeg4fa.options)
+RANGE_CHECK = _options.choices("range_check")    # D10
 
 
 def fill(mask: np.ndarray, values: np.ndarray, frame_numbers: np.ndarray, policy: str) -> np.ndarray:
@@ -22,8 +22,7 @@ def fill(mask: np.ndarray, values: np.ndarray, frame_numbers: np.ndarray, policy
 
     mask (T, C) bool; values (T, C); frame_numbers (T,) int64.  Returns (T, C) float64.
     """
-    if policy not in UNMASKED:
-        raise ValidationError(f"unmasked must be one of {', '.join(UNMASKED)}, not {policy!r} (D6)")
+    _options.check("unmasked", policy)
     mask = np.asarray(mask, bool)
     v = np.where(mask, np.asarray(values, np.float64), 0.0)
     t, c = v.shape
@@ -65,8 +64,7 @@ def mirror(values: np.ndarray, transmitted: np.ndarray, mode: bool | str) -> np.
     values (T, 68) after D6; transmitted (68,) bool: whether each FAP is transmitted anywhere in the input.
     mode: False | True | "lr" | "io".  Returns a new (T, 68) array.
     """
-    if mode not in (False, True, "lr", "io"):
-        raise ValidationError(f"mirror must be False, True, 'lr' or 'io', not {mode!r} (D7)")
+    _options.check("mirror", mode)
     out = np.array(values, dtype=np.float64, copy=True)
     if mode is False:
         return out
@@ -99,8 +97,7 @@ def amplitudes(low: np.ndarray, vis: np.ndarray, expr: np.ndarray, highlevel_amp
     low (T, 68) low-level values (columns 0/1 ignored); vis (T, 4) v1, v2, b, def; expr (T, 6) e1, i1, e2, i2,
     init, def (D5).  ``highlevel_amplitude="unit"`` divides the FAP 1/2 amplitudes by 63.
     """
-    if highlevel_amplitude not in ("raw", "unit"):
-        raise ValidationError(f"highlevel_amplitude must be 'raw' or 'unit', not {highlevel_amplitude!r} (D5)")
+    _options.check("highlevel_amplitude", highlevel_amplitude)
     t = low.shape[0]
     a = np.zeros((t, _tab.N_CHANNELS + 1))
     a[:, :68] = low

@@ -72,6 +72,13 @@ def _warnings(diags: list) -> dict[str, Any]:
     return {"warnings": seen[:MAX_WARNINGS], "warning_count": len(seen)}
 
 
+def _decoder_options(o: dict):
+    """The decoder options (``mpeg4fa.options``) among a task's click values, as API values."""
+    from ..options import OPTIONS, DecoderOptions
+
+    return DecoderOptions.from_cli({k: v for k, v in o.items() if k in OPTIONS})
+
+
 def _model(path: str | None, **kw: Any):
     from ..model import load_model
 
@@ -86,23 +93,14 @@ def decode_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     from ..animate import decode as decode_all, decode_iter
     from ..export import format_for, write
     from ..fba.streams import iter_stream as iter_fap, read_stream as read_fap   # .fap or FBA (start code)
-    from ..model import parse_fapu_option
 
     path = item["path"]
     fmt_entry = format_for(out_path, o.get("fmt"))
-    fapu_map = parse_fapu_option(o["fapu"]) if o.get("fapu") else None
-    model = _model(o.get("model_path"), face=o.get("face"), fapu=fapu_map,
-                   displacement_order=o.get("displacement_order", "vertex"), fit=o.get("fit", "ignore"),
-                   scene_format=o.get("scene_format", "auto"), strict_bifs=bool(o.get("strict_bifs")))
-    mirror = {"off": False, "on": True, "lr": "lr", "io": "io"}[o.get("mirror", "off")]
-    unmasked = o.get("unmasked", "hold")
-    read_kw = dict(lenient=bool(o.get("lenient")), range_check=o.get("range_check", "default"),
-                   v20_divisor=float(o.get("v20_divisor", 1.0)))
-    opts = dict(unmasked=unmasked, beyond=o.get("beyond", "extrapolate"), table_units=o.get("table_units", "fapu"),
-                transform_units=o.get("transform_units", "fapu"),
-                highlevel_amplitude=o.get("highlevel_amplitude", "raw"), mirror=mirror,
-                range_check=read_kw["range_check"], strict_bifs=bool(o.get("strict_bifs")),
-                backend=o.get("backend", "auto"))
+    dec = _decoder_options(o)
+    model = _model(o.get("model_path"), **dec.model())
+    opts = dec.decode()
+    unmasked, mirror = opts["unmasked"], opts["mirror"]
+    read_kw = dec.stream()
     stream = read_fap(path, **read_kw)
     diags: list = list(stream.warnings)
     if fmt_entry.name == "npz":
@@ -142,9 +140,10 @@ def render_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     from ..render.video import probe_media, render_png, render_video
 
     check_gl()
-    model = _model(o.get("model"))
-    stream = read_fap(item["path"])
-    anim = decode(model, stream, exact=False)
+    dec = _decoder_options(o)
+    model = _model(o.get("model"), **dec.model())
+    stream = read_fap(item["path"], **dec.stream())
+    anim = decode(model, stream, exact=False, **dec.decode())
     kind = out_path.suffix.lower()
     size = int(o.get("size", 512))
     view = o.get("view", "front")
@@ -184,7 +183,8 @@ def quality_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     if not timings_path:
         raise ValidationError("no timings for this stream (give a 'timings' column, --timings or a sibling "
                               "timing file)", source=item["path"])
-    stream = read_fap(item["path"])
+    dec = _decoder_options(o)
+    stream = read_fap(item["path"], **dec.stream())
     alphabet = o.get("alphabet")
     timings = read_timings(timings_path, format=o.get("fmt", "auto"),
                            alphabet=None if alphabet in (None, "auto") else alphabet, tier=o.get("tier"))
@@ -192,7 +192,7 @@ def quality_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     q = lipsync_quality(stream, timings, lang=lang, closure_bound=o.get("closure_bound"))
     mesh_model = o.get("mesh_model")
     if mesh_model is not None:
-        q["mesh"] = mesh_quality(_model(mesh_model or None), stream, timings, lang=lang,
+        q["mesh"] = mesh_quality(_model(mesh_model or None, **dec.model()), stream, timings, lang=lang,
                                  closure_bound=o.get("closure_bound"))
     _write_text(out_path, json_text(_finite(q)))
 
@@ -215,13 +215,12 @@ def convert_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     ``--format`` or its suffix, D15)."""
     from ..fba.streams import read_stream, write_stream
 
-    s = read_stream(item["path"], lenient=bool(o.get("lenient")),
-                    range_check="strict" if o.get("strict") else o.get("range_check", "default"),
-                    v20_divisor=float(o.get("v20_divisor", 1.0)),
-                    alphabet_defaults=o.get("alphabet_defaults") or "per_intra",
-                    legacy_start_codes=o.get("legacy_start_codes") or "accept")
+    read_kw = _decoder_options(o).stream()
+    if o.get("strict"):
+        read_kw["range_check"] = "strict"
+    s = read_stream(item["path"], **read_kw)
     write_stream(s, out_path, fmt=o.get("fmt"), quant=int(o.get("quant") or 1), intra_every=o.get("intra_every"),
-                 alphabet_defaults=o.get("alphabet_defaults") or "per_intra")
+                 alphabet_defaults=read_kw.get("alphabet_defaults", "per_intra"))
     return stream_figures(s) | {"version_read": s.version} | _warnings(list(s.warnings))
 
 
@@ -240,10 +239,12 @@ def validate_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     from ..validate import validate
 
     path = item["path"]
-    kw = dict(select=o.get("select"), ignore=o.get("ignore"), motion=not o.get("no_motion"), face=o.get("face"))
+    dec = _decoder_options(o)
+    kw = dict(select=o.get("select"), ignore=o.get("ignore"), motion=not o.get("no_motion"), face=o.get("face"),
+              strict_bifs=bool(o.get("strict_bifs")), stream_options=dec.stream())
     figures: dict[str, Any] = {}
     if Path(path).suffix.lower() in _SCENE_SUFFIXES:
-        findings = validate(path, **kw)
+        findings = validate(path, **{k: v for k, v in kw.items() if k != "stream_options"})
     else:
         scene_path = o.get("scene") or str(default_model_path())
         try:   # parsed once per process (validate reads, never changes, a Scene)
@@ -252,7 +253,7 @@ def validate_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
             scene = scene_path   # validate reports it as SYN001, as the command does
         findings = validate(scene, stream=path, **kw)
         try:
-            figures = stream_figures(read_fap(path))
+            figures = stream_figures(read_fap(path, **dec.stream()))
         except Exception:  # noqa: BLE001 - the findings already say why the stream does not read
             figures = {}
     _write_text(out_path, json_text([f.as_dict() for f in findings]))
@@ -268,19 +269,13 @@ def warm(task: str, o: dict) -> None:
     """Load in this process what the task's items will need (imports, the face model), so that worker
     processes forked afterwards start with it (the local engine forks after calling this).  No OpenGL
     context is made here: that is not safe across fork."""
-    from ..model import parse_fapu_option
-
-    if task == "decode":
+    if task in ("decode", "render"):
         import mpeg4fa.animate  # noqa: F401
         import mpeg4fa.export  # noqa: F401
 
-        fapu_map = parse_fapu_option(o["fapu"]) if o.get("fapu") else None
-        model = _model(o.get("model_path"), face=o.get("face"), fapu=fapu_map,
-                       displacement_order=o.get("displacement_order", "vertex"), fit=o.get("fit", "ignore"),
-                       scene_format=o.get("scene_format", "auto"), strict_bifs=bool(o.get("strict_bifs")))
-        _warm_decode(model, o.get("backend", "auto"))
-    elif task == "render":
-        _warm_decode(_model(o.get("model")), "auto")
+        dec = _decoder_options(o)
+        model = _model(o.get("model_path" if task == "decode" else "model"), **dec.model())
+        _warm_decode(model, dec.get("backend", "auto"))
     elif task == "quality":
         import mpeg4fa.quality  # noqa: F401
         import mpeg4fa.speech  # noqa: F401
@@ -315,6 +310,7 @@ def retarget_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
     opts = {k: o[k] for k in keys if k in o and o[k] is not None}
     if not any(opts.get(k) for k in ("to", "from_", "onto")):
         opts["to"] = "arkit"                       # the default bridge: ARKit-52 weight curves
-    summary, diags = retarget_file(item["path"], str(out_path), **opts)
+    read_options = {k: v for k, v in _decoder_options(o).stream().items() if k != "lenient"}
+    summary, diags = retarget_file(item["path"], str(out_path), read_options=read_options, **opts)
     figures = {k: v for k, v in summary.items() if k != "output" and isinstance(v, (int, float, str))}
     return figures | _warnings(list(diags))

@@ -21,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from .. import options as _options
 from ..errors import ValidationError
 
 
@@ -103,10 +104,10 @@ def cache_keys() -> list[tuple]:
 _ITEMS = "mpeg4fa.batch.items"
 _WARM = f"{_ITEMS}:warm"
 
-_DECODE_OPTS = ("model_path", "fmt", "unmasked", "beyond", "table_units", "transform_units",
-                "highlevel_amplitude", "mirror", "fapu", "face", "fit", "range_check", "v20_divisor",
-                "strict_bifs", "displacement_order", "scene_format", "lenient", "chunk", "no_exact", "backend",
-                "bake", "max_targets", "usd_skel", "meters_per_unit")
+#: the decoder options (the one table, :data:`mpeg4fa.options.OPTIONS`): what decode and render take over
+_DECODER = _options.names()
+_DECODE_OPTS = ("model_path", "fmt", *_DECODER, "chunk", "no_exact", "bake", "max_targets", "usd_skel",
+                "meters_per_unit")
 
 
 def _decode_suffix(options: dict[str, Any]) -> str:
@@ -122,21 +123,23 @@ register_task(Task(
     cli=("mpeg4fa.cli.decode_cmd", "decode", _DECODE_OPTS), needs=("audio",), warm=_WARM))
 register_task(Task(
     "render", f"{_ITEMS}:render_item", _render_suffix, "Render FAP streams to MP4 videos (or PNG frames).",
-    cli=("mpeg4fa.cli.render_cmd", "render", ("model", "size", "view", "fps", "frame_number", "overlay", "aa")),
+    cli=("mpeg4fa.cli.render_cmd", "render", ("model", *_DECODER, "size", "view", "fps", "frame_number",
+                                              "overlay", "aa")),
     extra_cli=("mpeg4fa.cli.batch_cmd", "render_extra"), needs=("audio",), warm=_WARM))
 register_task(Task(
     "quality", f"{_ITEMS}:quality_item", ".quality.json", "Lip-sync quality measures of FAP streams.",
     cli=("mpeg4fa.cli.speech_cmd", "quality", ("lang", "fmt", "alphabet", "tier", "closure_bound",
-                                               "mesh_model")),
+                                               "mesh_model", *_options.names("scene", "model", "stream"))),
     extra_cli=("mpeg4fa.cli.batch_cmd", "quality_extra"), needs=("timings",), warm=_WARM))
 register_task(Task(
     "convert", f"{_ITEMS}:convert_item", ".fap", "Rewrite FAP streams as canonical version 2.1 (fap convert).",
-    cli=("mpeg4fa.cli.fap_cmd", "convert", ("lenient", "v20_divisor", "range_check", "strict")),
+    cli=("mpeg4fa.cli.fap_cmd", "convert", (*_options.names("stream"), "strict")),
     warm=_WARM))
 register_task(Task(
     "validate", f"{_ITEMS}:validate_item", ".validate.json",
     "Check FAP streams against a face model (or face scenes).",
-    cli=("mpeg4fa.cli.validate_cmd", "validate", ("select", "ignore", "no_motion", "face")),
+    cli=("mpeg4fa.cli.validate_cmd", "validate", ("select", "ignore", "no_motion", "face", "strict_bifs",
+                                                  *_options.names("stream"))),
     extra_cli=("mpeg4fa.cli.batch_cmd", "validate_extra"), warm=_WARM))
 
 
@@ -150,4 +153,4 @@ register_task(Task(
     "retarget", f"{_ITEMS}:retarget_item", _retarget_suffix,
     "Retarget FAP streams to ARKit, Oculus visemes or Rhubarb cues (or rig files to FAP streams).",
     cli=("mpeg4fa.cli.retarget_cmd", "retarget", ("to", "from_", "onto", "map_file", "fmt", "viseme_format",
-                                                  "fps", "capture_fps", "highlevel", "lenient"))))
+                                                  "fps", "capture_fps", "highlevel", *_options.names("stream")))))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import sys
 from collections.abc import Iterable, Iterator
@@ -13,7 +14,90 @@ from .._io import json_default
 
 T = TypeVar("T")
 
-json_option = click.option("--json", "as_json", is_flag=True, help="Print machine-readable JSON.")
+class GrammarOption(click.Option):
+    """A click option made by one of the grammar helpers below (docs/cli.md); ``role`` names which, so the
+    grammar test (tests/test_cli_grammar.py) can tell ``--format`` the output format from a hand-made one."""
+
+    def __init__(self, *args: Any, role: str = "", **kw: Any) -> None:
+        super().__init__(*args, **kw)
+        self.role = role
+
+
+def _grammar(role: str, *decls: str, **kw: Any):
+    return click.option(*decls, cls=GrammarOption, role=role, **kw)
+
+
+json_option = _grammar("json", "--json", "as_json", is_flag=True, help="Print machine-readable JSON (stdout).")
+quiet_option = _grammar("quiet", "-q", "--quiet", is_flag=True,
+                        help="Do not print warnings, notes or progress on stderr (the result is still printed).")
+
+
+def progress_option(f):
+    """``--progress/--no-progress`` (``show_progress``): the progress bar on stderr (a terminal only)."""
+    return _grammar("progress", "--progress/--no-progress", "show_progress", default=True,
+                    help="Progress bar on stderr (shown on a terminal only).")(f)
+
+
+def model_option(help: str = "Face model scene (.wrl, .wrl.gz, .bt); default: the embedded default model.",
+                 dest: str = "model_path", **kw: Any):
+    """``-m/--model SCENE``: the face model, an input checked by :class:`InputPath`."""
+    return _grammar("model", "-m", "--model", dest, type=InputPath(), default=None, help=help, **kw)
+
+
+def output_option(help: str, *, dest: str = "output", required: bool = True, folder: bool = False, **kw: Any):
+    """``-o/--output PATH``: what the command writes (a file, or a folder with ``folder=True``)."""
+    ptype = OutputPath(file_okay=kw.pop("file_okay", not folder), dir_okay=kw.pop("dir_okay", folder),
+                       path_type=kw.pop("path_type", None))
+    return _grammar("output", "-o", "--output", dest, type=ptype, required=required, help=help, **kw)
+
+
+def format_option(help: str, *, dest: str = "fmt", **kw: Any):
+    """``--format NAME``: the OUTPUT format, and nothing else (input syntax is ``--scene-format`` & co)."""
+    return _grammar("format", "--format", dest, help=help, **kw)
+
+
+def lang_option(help: str = "Language: en, es (hand-written phoneme sets) or any espeak-ng language or voice "
+                "(fr, de, ru, cmn, en-gb, es-419, ...).", default: str | None = "en", **kw: Any):
+    """``--lang LANG``: the language, everywhere (``--voice`` is a deprecated alias where it existed)."""
+    return _grammar("lang", "--lang", "lang", default=default, show_default=default is not None, help=help, **kw)
+
+
+def deprecated_alias(old: str, new: str, *, flag: bool = False, metavar: str | None = None):
+    """A hidden option ``old`` (e.g. ``--voice``) that still works: its value goes to parameter ``new``
+    (unless that was given too) with ``warning: --voice is deprecated; use --lang`` on stderr."""
+    dest = "deprecated_" + old.lstrip("-").replace("-", "_")
+
+    def deco(f):
+        @functools.wraps(f)
+        def wrapper(*args: Any, **kw: Any) -> Any:
+            value = kw.pop(dest)
+            if value is not None and value is not False:
+                ctx = click.get_current_context()
+                param = next(p for p in ctx.command.params if p.name == new)
+                click.echo(f"warning: {old} is deprecated; use {param.opts[-1]}", err=True)
+                if ctx.get_parameter_source(new) in (None, click.core.ParameterSource.DEFAULT):
+                    kw[new] = value
+            return f(*args, **kw)
+
+        return _grammar("deprecated", old, dest, hidden=True, default=None, is_flag=flag, metavar=metavar,
+                        help=f"Deprecated alias of the parameter {new}.")(wrapper)
+
+    return deco
+
+
+def port_option(default: int = 8000, help: str = "TCP port (0: a free one)."):
+    """``--port N`` (0..65535; 0: a free one) of the commands that serve or send."""
+    return _grammar("port", "--port", "port", type=click.IntRange(0, 65535), default=default, show_default=True,
+                    help=help)
+
+
+def host_port_options(default_port: int = 8000):
+    """``--host`` (default 127.0.0.1) and ``--port`` (0: a free one) of the commands that serve."""
+    def deco(f):
+        f = port_option(default_port)(f)
+        return _grammar("host", "--host", "host", default="127.0.0.1", show_default=True,
+                        help="Address to listen on (or send to).")(f)
+    return deco
 
 
 _default = json_default
@@ -56,8 +140,9 @@ class InputPath(click.ParamType):
 
     name = "path"
 
-    def __init__(self, folder: bool = False) -> None:
+    def __init__(self, folder: bool = False, path_type: type | None = None) -> None:
         self.folder = folder
+        self.path_type = path_type
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> str:
         import os
@@ -73,7 +158,12 @@ class InputPath(click.ParamType):
             raise ValidationError("cannot read: is a folder, expected a file", source=path)
         if not os.access(path, os.R_OK):
             raise ValidationError("cannot read: Permission denied", source=path)
-        return path
+        return self.path_type(path) if self.path_type is not None else path
+
+
+class OutputPath(click.Path):
+    """A path the command writes (a file, or a folder): click.Path, named so the grammar test can tell every
+    path parameter is either an :class:`InputPath` or an output."""
 
 
 def decimals_option(f):

@@ -6,16 +6,13 @@ import click
 
 
 def fba_read_options(f):
-    """``--alphabet-defaults`` and ``--legacy-start-codes`` (D15), passed as ``alphabet_defaults`` and
-    ``legacy_start_codes``."""
-    f = click.option("--legacy-start-codes", type=click.Choice(["accept", "refuse"]), default="accept",
-                     show_default=True,
-                     help="FBA bitstreams: legacy start codes 0x101/0x103 accepted with a warning, or refused "
-                          "(D15).")(f)
-    f = click.option("--alphabet-defaults", type=click.Choice(["per_intra", "once"]), default="per_intra",
-                     show_default=True,
-                     help="FBA bitstreams: default alphabets recomputed at every intra plane, or installed once "
-                          "(VIS-DEC behaviour; D15).")(f)
+    """``--alphabet-defaults`` and ``--legacy-start-codes`` (D15) from the one options table
+    (:data:`mpeg4fa.options.OPTIONS`), passed as ``alphabet_defaults`` and ``legacy_start_codes``."""
+    from .. import options as _options
+    from ._decoding import click_option
+
+    for name in ("legacy_start_codes", "alphabet_defaults"):
+        f = click_option(_options.OPTIONS[name])(f)
     return f
 
 

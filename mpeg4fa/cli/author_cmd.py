@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from ._common import echo_json, json_option
+from ._common import InputPath, echo_json, json_option, output_option, quiet_option
 
 
 def _summary(scene, path: Path) -> dict:
@@ -22,19 +22,19 @@ def _summary(scene, path: Path) -> dict:
 
 
 @click.command("author")
-@click.argument("mesh", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--points", "points", required=True, type=click.Path(dir_okay=False, path_type=Path),
+@click.argument("mesh", type=InputPath(path_type=Path))
+@click.option("--points", "points", required=True, type=InputPath(path_type=Path),
               help="Feature points: JSON or TOML, label -> [x, y, z] or vertex id (docs/model.md).")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Output scene: .wrl, .wrl.gz or .bt.")
-@click.option("--recipes", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@output_option("Output scene: .wrl, .wrl.gz or .bt.", path_type=Path)
+@click.option("--recipes", type=InputPath(path_type=Path), default=None,
               help="Alternative faps.toml (default: the packaged facedefs).")
-@click.option("--highlevel", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--highlevel", type=InputPath(path_type=Path), default=None,
               help="Alternative highlevel.toml (visemes and expressions).")
 @click.option("--name", default="Face", show_default=True, help="DEF name of the Face node.")
 @json_option
+@quiet_option
 def author(mesh: Path, points: Path, output: Path, recipes: Path | None, highlevel: Path | None, name: str,
-           as_json: bool) -> None:
+           as_json: bool, quiet: bool) -> None:
     """Make FaceDefTables for MESH (OBJ/PLY/glTF or a scene) with its 84 feature points: all 66 low-level
     FAPs, 14 visemes and 6 expressions, written as a complete Face scene."""
     from ..authoring import author_mesh_file
@@ -51,14 +51,14 @@ def author(mesh: Path, points: Path, output: Path, recipes: Path | None, highlev
 
 
 @click.command("simplify")
-@click.argument("scene_file", metavar="SCENE", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("scene_file", metavar="SCENE", type=InputPath(path_type=Path))
 @click.option("--target", required=True, type=click.IntRange(min=4),
               help="Wanted vertex count of the largest mesh (the skin).")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Output scene: .wrl, .wrl.gz or .bt.")
+@output_option("Output scene: .wrl, .wrl.gz or .bt.", path_type=Path)
 @click.option("--uv", is_flag=True, help="Add an xatlas texture atlas (texCoord) to the decimated mesh.")
 @json_option
-def simplify(scene_file: Path, target: int, output: Path, uv: bool, as_json: bool) -> None:
+@quiet_option
+def simplify(scene_file: Path, target: int, output: Path, uv: bool, as_json: bool, quiet: bool) -> None:
     """Decimate a face model, keeping its FaceDefTables valid and its feature points on the mesh."""
     from .. import scene as _scene
     from ..authoring import simplify_scene

@@ -13,12 +13,12 @@ from typing import Any
 
 import click
 
-from ._common import console, echo_json
+from ._common import GrammarOption, InputPath, OutputPath, console, echo_json
 
 
 def render_extra() -> list[click.Parameter]:
     """Batch-only options of ``batch render``."""
-    return [click.Option(["--format", "format"], type=click.Choice(["mp4", "png"]), default="mp4",
+    return [GrammarOption(["--format", "format"], role="format", type=click.Choice(["mp4", "png"]), default="mp4",
                          show_default=True, help="Output per stream: an MP4 video or one PNG frame.")]
 
 
@@ -32,7 +32,7 @@ def quality_extra() -> list[click.Parameter]:
 
 def validate_extra() -> list[click.Parameter]:
     """Batch-only options of ``batch validate``."""
-    return [click.Option(["-m", "--model", "scene"], type=click.Path(exists=True, dir_okay=False), default=None,
+    return [GrammarOption(["-m", "--model", "scene"], role="model", type=InputPath(), default=None,
                          help="Face scene the streams are checked against (default: the default model); "
                               "scene inputs (.wrl/.bt) are validated themselves.")]
 
@@ -44,9 +44,10 @@ _COMMON_OPTIONS = ("out", "base", "dask", "scheduler", "workers", "serial", "ret
 def _common_params() -> list[click.Parameter]:
     return [
         click.Argument(["inputs"], nargs=-1, required=True),
-        click.Option(["--out", "out"], required=True, type=click.Path(file_okay=False),
-                     help="Batch folder: outputs (same names as the inputs), manifest, reports."),
-        click.Option(["--base", "base"], type=click.Path(file_okay=False), default=None,
+        GrammarOption(["-o", "--output", "--out", "out"], role="output", required=True,
+                      type=OutputPath(file_okay=False), metavar="DIR",
+                      help="Batch folder: outputs (same names as the inputs), manifest, reports."),
+        click.Option(["--base", "base"], default=None, metavar="DIR",
                      help="Name outputs relative to this folder (default: the inputs' common folder); "
                           "use the same for every task run into one batch folder."),
         click.Option(["--dask", "dask"], type=click.Choice(["local"]), default=None,
@@ -58,10 +59,12 @@ def _common_params() -> list[click.Parameter]:
         click.Option(["--serial", "serial"], is_flag=True, help="Run every item in this process."),
         click.Option(["--retry-failed", "retry_failed"], is_flag=True,
                      help="Run the items that failed before again (done items are always skipped)."),
-        click.Option(["--json", "as_json"], is_flag=True, help="Print the result (summary and records) as JSON."),
-        click.Option(["-q", "--quiet", "quiet"], is_flag=True, help="No progress bar, no per-item errors."),
-        click.Option(["--progress/--no-progress", "show_progress"], default=True,
-                     help="Progress bar on stderr (a terminal only)."),
+        GrammarOption(["--json", "as_json"], role="json", is_flag=True,
+                      help="Print the result (summary and records) as JSON."),
+        GrammarOption(["-q", "--quiet", "quiet"], role="quiet", is_flag=True,
+                      help="No progress bar, no per-item errors."),
+        GrammarOption(["--progress/--no-progress", "show_progress"], role="progress", default=True,
+                      help="Progress bar on stderr (a terminal only)."),
     ]
 
 

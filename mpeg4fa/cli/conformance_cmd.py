@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import click
 
-from ._common import InputPath, console, echo_json, json_option, plural
+from ._common import InputPath, console, echo_json, json_option, plural, progress, progress_option, quiet_option
+from ._decoding import decoding_options
 
 
 @click.command("conformance")
@@ -16,11 +17,17 @@ from ._common import InputPath, console, echo_json, json_option, plural
 @click.option("-k", "select", default=None, metavar="REGEX", help="Run only the cases whose name matches.")
 @click.option("--timeout", default=120.0, show_default=True, help="Seconds per case for an external decoder.")
 @click.option("--failures-only", is_flag=True, help="List only the cases that did not pass.")
+@decoding_options("scene", "model", "stream", "decode")
+@progress_option
 @json_option
+@quiet_option
 def conformance(directory: str | None, decoder: str | None, select: str | None, timeout: float,
-                failures_only: bool, as_json: bool) -> None:
+                failures_only: bool, decoding, show_progress: bool, as_json: bool, quiet: bool) -> None:
     """Run every conformance case (DIR: a suite or case folder; default: the bundled suite) and print a
-    table of case, clause, result and max error, then totals.  Exit status 1 if any case fails."""
+    table of case, clause, result and max error, then totals.  Exit status 1 if any case fails.
+
+    A decoder option given here (--beyond clamp, ...) is laid over every case's own options: a decoder
+    configured otherwise than a case says should fail it."""
     from .. import conform
 
     if decoder == "mpeg4fa-cli":
@@ -28,7 +35,9 @@ def conformance(directory: str | None, decoder: str | None, select: str | None, 
     cases = conform.find_cases(directory, select)
     if not cases:
         raise click.UsageError("no conformance cases found" + (f" matching {select!r}" if select else ""))
-    results = [conform.run_case(c, decoder, timeout=timeout) for c in cases]
+    override = decoding.explicit() or None
+    results = [conform.run_case(c, decoder, override=override, timeout=timeout)
+               for c in progress(cases, len(cases), "conformance", enabled=show_progress and not quiet)]
     tot = conform.totals(results)
     if as_json:
         echo_json({"decoder": decoder or "mpeg4fa (in-process)", "totals": tot,

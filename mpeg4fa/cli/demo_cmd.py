@@ -16,7 +16,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ._common import echo_json
+from ._common import echo_json, output_option, json_option, progress_option, quiet_option
 from .prosody_cmd import personality, prosody_option
 
 TEXT = "Hello! Welcome to mpeg4fa, the open MPEG-4 face :-)"
@@ -39,14 +39,17 @@ _ 1.10 1.40
 
 
 @click.command()
-@click.option("-o", "--output", "out_dir", default="demo_out", show_default=True, type=click.Path(file_okay=False))
+@output_option("Folder of the outputs.", dest="out_dir", required=False, folder=True, default="demo_out",
+               show_default=True)
 @click.option("--text", default=TEXT, show_default=True, help="What the face says.")
 @click.option("--size", default=512, show_default=True, type=click.IntRange(16, 4096), help="Video size in pixels.")
 @click.option("--no-video", is_flag=True, help="Skip the MP4 and the contact sheet.")
 @prosody_option("on")
-@click.option("--json", "as_json", is_flag=True)
+@progress_option
+@json_option
+@quiet_option
 def demo(out_dir: str, text: str, size: int, no_video: bool, prosody: str, prosody_seed: int | None,
-         as_json: bool) -> None:
+         show_progress: bool, as_json: bool, quiet: bool) -> None:
     """Run the whole pipeline on the default face model and print where the outputs are."""
     import mpeg4fa
     from ..errors import MissingDependencyError

@@ -13,7 +13,7 @@ from typing import Any
 
 import click
 
-from ._common import echo_json, json_option, progress
+from ._common import InputPath, echo_json, json_option, progress, quiet_option
 
 
 def export_options(f: Callable | None = None, *, with_format: bool = True) -> Callable:
@@ -26,7 +26,7 @@ def export_options(f: Callable | None = None, *, with_format: bool = True) -> Ca
         fn = click.option("--meters-per-unit", "meters_per_unit", type=click.FloatRange(min=0, min_open=True),
                           help="Model unit in metres (0.001 for millimetre models): glTF root scale, USD "
                                "metersPerUnit.")(fn)
-        fn = click.option("--audio", type=click.Path(dir_okay=False, path_type=Path),
+        fn = click.option("--audio", type=InputPath(path_type=Path),
                           help="WAV to record with the animation (glTF extras.audio, USD SpatialAudio).")(fn)
         fn = click.option("--usd-skel", "usd_skel", is_flag=True,
                           help="USD: UsdSkel blend shapes (one per table interval) instead of time-sampled "
@@ -75,7 +75,8 @@ def format_summary(summary: dict[str, Any]) -> str:
 
 @click.command("formats")
 @json_option
-def formats(as_json: bool) -> None:
+@quiet_option
+def formats(as_json: bool, quiet: bool) -> None:
     """List the export formats (name, suffixes, description); `--format NAME` picks one."""
     from ..export import FORMATS
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from ._common import InputPath, echo_json, plural
+from ._common import InputPath, echo_json, json_option, output_option, plural, quiet_option
 
 
 def _finish(scene, out: str, notes: list[str], as_json: bool, extra: dict | None = None) -> None:
@@ -39,10 +39,11 @@ def import_() -> None:
 
 @import_.command("candide")
 @click.argument("wfm", type=InputPath())
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output scene (.wrl, .wrl.gz, .bt).")
+@output_option("Output scene (.wrl, .wrl.gz, .bt).")
 @click.option("--shape", "shapes", multiple=True, metavar="NAME=VALUE", help="Apply a shape unit (repeatable).")
-@click.option("--json", "as_json", is_flag=True)
-def candide(wfm: str, output: str, shapes: tuple[str, ...], as_json: bool) -> None:
+@json_option
+@quiet_option
+def candide(wfm: str, output: str, shapes: tuple[str, ...], as_json: bool, quiet: bool) -> None:
     """CANDIDE-3 .wfm: animation units become FaceDefTables, shape units are options."""
     from ..errors import ValidationError
     from ..importers.candide import import_candide
@@ -63,11 +64,12 @@ def candide(wfm: str, output: str, shapes: tuple[str, ...], as_json: bool) -> No
 
 @import_.command("xface")
 @click.argument("fdp", type=InputPath())
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False))
+@output_option("Output scene (.wrl, .wrl.gz, .bt).")
 @click.option("--mesh", type=InputPath(), help="Mesh file instead of the FDP's Rest mesh.")
 @click.option("--check", is_flag=True, help="Report the residual against a direct raised-cosine evaluation.")
-@click.option("--json", "as_json", is_flag=True)
-def xface(fdp: str, output: str, mesh: str | None, check: bool, as_json: bool) -> None:
+@json_option
+@quiet_option
+def xface(fdp: str, output: str, mesh: str | None, check: bool, as_json: bool, quiet: bool) -> None:
     """Xface FDP XML with its meshes: raised-cosine influences become FaceDefTables."""
     from ..importers.xface import import_xface, residual
 
@@ -86,9 +88,10 @@ def xface(fdp: str, output: str, mesh: str | None, check: bool, as_json: bool) -
 @click.argument("mesh", type=InputPath())
 @click.option("--landmarks", default="mediapipe", show_default=True,
               help="Built-in map name (mediapipe) or a JSON/TOML feature-point map file.")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False))
-@click.option("--json", "as_json", is_flag=True)
-def obj(mesh: str, landmarks: str, output: str, as_json: bool) -> None:
+@output_option("Output scene (.wrl, .wrl.gz, .bt).")
+@json_option
+@quiet_option
+def obj(mesh: str, landmarks: str, output: str, as_json: bool, quiet: bool) -> None:
     """Any mesh (OBJ/PLY/glTF) plus a feature-point map, made animatable by the authoring pipeline."""
     from ..importers.landmarks import import_mesh
 

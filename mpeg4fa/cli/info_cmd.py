@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import click
 
-from ._common import InputPath, echo_json, json_option
-from ._fba import fba_read_options
+from ._common import InputPath, deprecated_alias, echo_json, json_option, quiet_option
+from ._decoding import decoding_options
 
 
-def _fap_info(path: str, as_json: bool) -> None:
+def _fap_info(path: str, as_json: bool, read_opts: dict) -> None:
     from ..errors import UnsupportedError
 
     try:
@@ -23,7 +23,8 @@ def _fap_info(path: str, as_json: bool) -> None:
     except (ImportError, AttributeError):
         raise UnsupportedError(".fap files are not supported by this build (mpeg4fa.fap.describe missing)") \
             from None
-    d = describe(chunks(path, chunk=8192))    # streamed: memory bounded by the chunk, whatever the file size
+    read_opts = {k: v for k, v in read_opts.items() if k in ("lenient", "range_check", "v20_divisor")}
+    d = describe(chunks(path, chunk=8192, **read_opts))    # streamed: memory bounded by the chunk, whatever the file size
     if as_json:
         echo_json(d)
     else:
@@ -32,14 +33,11 @@ def _fap_info(path: str, as_json: bool) -> None:
 
 @click.command("info")
 @click.argument("path", type=InputPath())
-@click.option("--format", "fmt", type=click.Choice(["auto", "vrml", "bt"]), default="auto", show_default=True,
-              help="Scene format (D9: auto detects the '#VRML V2.0 utf8' header, else BT).")
-@click.option("--strict-bifs", is_flag=True,
-              help="Refuse FAP/FDP field-name aliases (D17) and nodes outside their BIFS node type (D18).")
-@fba_read_options
+@deprecated_alias("--format", "scene_format", metavar="auto|vrml|bt")
+@decoding_options("scene", "stream")
 @json_option
-def info(path: str, fmt: str, strict_bifs: bool, alphabet_defaults: str, legacy_start_codes: str,
-         as_json: bool) -> None:
+@quiet_option
+def info(path: str, decoding, as_json: bool, quiet: bool) -> None:
     """Summarise PATH: meshes (vertices, faces), DEF names, Transforms, FDP feature points, FaceDefTables per
     FAP and warnings; a .fap file gets the FAP stream summary, an FBA bitstream (recognised by its start code)
     that summary plus planes, intra planes, quantisation and bit rate."""
@@ -48,16 +46,17 @@ def info(path: str, fmt: str, strict_bifs: bool, alphabet_defaults: str, legacy_
     if sniff(path):
         from ..fba.streams import describe_fba, describe_fba_text
 
-        d = describe_fba(path, alphabet_defaults=alphabet_defaults, legacy_start_codes=legacy_start_codes)
+        d = describe_fba(path, alphabet_defaults=decoding.get("alphabet_defaults"),
+                         legacy_start_codes=decoding.get("legacy_start_codes"))
         echo_json(d) if as_json else click.echo(describe_fba_text(d))
         return
     if path.lower().endswith(".fap"):
-        _fap_info(path, as_json)
+        _fap_info(path, as_json, decoding.stream())
         return
     from ..scene import load
     from ..scene.summary import summary, summary_text
 
-    d = summary(load(path, format=fmt, strict_bifs=strict_bifs))
+    d = summary(load(path, format=decoding.get("scene_format"), strict_bifs=decoding.get("strict_bifs")))
     if not d["nodes"] and not d["protos"]:
         from ..errors import ValidationError
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from ._common import echo_json, json_option
+from ._common import OutputPath, deprecated_alias, echo_json, json_option, lang_option, output_option, quiet_option
 
 _AUDIO = (".wav", ".aif", ".aiff", ".flac", ".mp3", ".ogg")
 _TIMINGS = (".textgrid", ".pho", ".lab")
@@ -63,8 +63,7 @@ def _kind(path: str, forced: str) -> str:
 
 @click.command("prosody")
 @click.argument("input_", metavar="INPUT")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Output .fap (the prosody layer alone) or .json (the events).")
+@output_option("Output .fap (the prosody layer alone) or .json (the events).")
 @click.option("--from", "source", type=click.Choice(["auto", "events", "text", "textfile", "audio", "timings"]),
               default="auto", show_default=True,
               help="What INPUT is (auto: .json events, audio by suffix, timings files, a .txt of text, "
@@ -73,18 +72,20 @@ def _kind(path: str, forced: str) -> str:
               "Table 2 speaker, facedefs/prosody/default.toml).")
 @click.option("--seed", type=int, default=None, help="Random seed (default: the personality's).")
 @click.option("--fps", type=click.FloatRange(min=0, min_open=True), default=25.0, show_default=True)
-@click.option("--voice", default="en", show_default=True, help="espeak-ng voice / phoneme set for text input.")
-@click.option("--lang", default="en", show_default=True, help="Phoneme set for timings input.")
-@click.option("--events", "events_out", default=None, type=click.Path(dir_okay=False),
+@lang_option("Language: the espeak-ng voice for text input, the phoneme set for timings input (en, es, fr, "
+             "de, ...).")
+@deprecated_alias("--voice", "lang")
+@click.option("--events", "events_out", default=None, type=OutputPath(dir_okay=False),
               help="Also write the prosodic events (JSON).")
 @json_option
-@click.option("-q", "--quiet", is_flag=True)
-def prosody(input_, output, source, pers_path, seed, fps, voice, lang, events_out, as_json, quiet):
+@quiet_option
+def prosody(input_, output, source, pers_path, seed, fps, lang, events_out, as_json, quiet):
     """Prosodic events (accents, boundaries, question ends, pauses) -> head nods, brow raises, blinks and
     gaze (FAPs 19-26, 31-38, 48-50).  INPUT: events.json, text (or a .txt file), audio, or phoneme timings."""
     from ..fap import write_fap
     from ..prosody import from_timings, generate, load_personality, read_events, write_events
 
+    voice = lang
     pers = load_personality(pers_path)
     kind = _kind(input_, source)
     if kind in ("events", "audio", "timings", "textfile") and not Path(input_).is_file():

@@ -9,7 +9,9 @@ from pathlib import Path
 
 import click
 
-from ._common import InputPath, console, echo_json, json_option
+from ._common import (InputPath, console, echo_json, json_option, model_option, output_option, progress_option,
+                      quiet_option)
+from ._decoding import decoding_options
 
 VIEW_CHOICES = ("front", "three-quarter", "profile")
 
@@ -28,13 +30,13 @@ def _progress_bar(enabled: bool, description: str):
         yield lambda done, total: bar.update(task, completed=done, total=total)
 
 
-def _decode(stream_path: str, model, read_opts: dict | None = None):
+def _decode(stream_path: str, model, decoding):
     import mpeg4fa
 
     from ..fba.streams import read_stream
 
-    st = read_stream(stream_path, **(read_opts or {}))   # .fap or FBA bitstream (by its start code)
-    return st, mpeg4fa.decode(model, st, exact=False)  # the renderer needs the baked points only
+    st = read_stream(stream_path, **decoding.stream())   # .fap or FBA bitstream (by its start code)
+    return st, mpeg4fa.decode(model, st, exact=False, **decoding.decode())  # the renderer needs baked points
 
 
 def _frame_index(anim, number: int) -> int:
@@ -50,14 +52,8 @@ def _frame_index(anim, number: int) -> int:
 
 @click.command()
 @click.argument("stream", type=InputPath())
-@click.option("--lenient", is_flag=True, help="Recoverable .fap problems become warnings (D14.10).")
-@click.option("--v20-divisor", type=click.FloatRange(min=0, min_open=True), default=1.0, show_default=True,
-              help="Divide low-level values of version-2.0 .fap files (20 reproduces VREng, D14).")
-@click.option("-q", "--quiet", is_flag=True, help="Do not print warnings.")
-@click.option("-m", "--model", type=InputPath(), default=None,
-              help="Face model scene (.wrl/.wrl.gz/.bt); default: the embedded default face.")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="out.mp4 (H.264 video) or frame.png (one frame).")
+@model_option(dest="model")
+@output_option("out.mp4 (H.264 video) or frame.png (one frame).")
 @click.option("--audio", type=InputPath(),
               help="Sound file muxed into the MP4 from t = 0, padded/cut to the stream's duration.")
 @click.option("--size", type=click.IntRange(16, 4096), default=512, show_default=True,
@@ -72,14 +68,14 @@ def _frame_index(anim, number: int) -> int:
 @click.option("--label", "labels", multiple=True, help="Labels of the compared streams (default: file names).")
 @click.option("--overlay", is_flag=True, help="Draw the 84 feature points and the frame's FAP values.")
 @click.option("--aa/--no-aa", default=None, help="Anti-aliasing (default: on for PNG, off for MP4).")
-@click.option("--no-progress", is_flag=True, help="No progress bar.")
+@decoding_options("scene", "model", "stream", "decode")
+@progress_option
 @json_option
-def render(stream: str, lenient: bool, v20_divisor: float, quiet: bool, model: str | None, output: str,
-           audio: str | None, size: int, view: str, fps: float | None, frame_number: int | None,
-           compare: str | None, labels: tuple[str, ...], overlay: bool, aa: bool | None, no_progress: bool,
-           as_json: bool) -> None:
+@quiet_option
+def render(stream: str, model: str | None, output: str, audio: str | None, size: int, view: str,
+           fps: float | None, frame_number: int | None, compare: str | None, labels: tuple[str, ...], overlay: bool,
+           aa: bool | None, decoding, show_progress: bool, as_json: bool, quiet: bool) -> None:
     """Render a FAP STREAM on a face model to an MP4 video or a PNG frame (headless)."""
-    read_opts = {"lenient": lenient, "v20_divisor": v20_divisor}
     out = Path(output)
     kind = out.suffix.lower()
     if kind not in (".mp4", ".png"):
@@ -95,13 +91,13 @@ def render(stream: str, lenient: bool, v20_divisor: float, quiet: bool, model: s
     from ..render.video import probe_media, render_compare, render_png, render_video
 
     check_gl()
-    face = mpeg4fa.load_model(model)
-    st, anim = _decode(stream, face, read_opts)
+    face = mpeg4fa.load_model(model, **decoding.model())
+    st, anim = _decode(stream, face, decoding)
     use_aa = (kind == ".png") if aa is None else aa
     result: dict = {"output": str(out)}
-    with _progress_bar(not no_progress and kind == ".mp4", "rendering") as bar:
+    with _progress_bar(show_progress and not quiet and kind == ".mp4", "rendering") as bar:
         if compare is not None:
-            st2, anim2 = _decode(compare, face, read_opts)
+            st2, anim2 = _decode(compare, face, decoding)
             names = list(labels) if labels else [Path(stream).name, Path(compare).name]
             if len(names) != 2:
                 raise click.BadParameter(f"{len(names)} labels for 2 streams", param_hint="--label")
@@ -134,8 +130,9 @@ def render(stream: str, lenient: bool, v20_divisor: float, quiet: bool, model: s
 
 
 @click.command()
-@click.argument("model", required=False, type=InputPath())
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="sheet.png")
+@click.argument("deprecated_model", metavar="[MODEL]", required=False, type=InputPath())
+@model_option(dest="model")
+@output_option("sheet.png")
 @click.option("--high-level", is_flag=True, help="Add visemes 1..14 and expressions 1..6.")
 @click.option("--cell", type=click.IntRange(32, 1024), default=160, show_default=True,
               help="Size of one face image, pixels.")
@@ -146,11 +143,21 @@ def render(stream: str, lenient: bool, v20_divisor: float, quiet: bool, model: s
               help="Extreme = this fraction of the documented range (capped, see docs/render.md).")
 @click.option("--fap", "faps", multiple=True, type=click.IntRange(3, 68), help="Only these FAPs (repeatable).")
 @click.option("--view", type=click.Choice(VIEW_CHOICES), default="front", show_default=True)
+@decoding_options("scene", "model", "decode")
+@progress_option
 @json_option
-def sheet(model: str | None, output: str, high_level: bool, cell: int, columns: int, whole_face: bool,
-          fraction: float, faps: tuple[int, ...], view: str, as_json: bool) -> None:
-    """Contact sheet of every FAP at its extremes beside the neutral face of MODEL (default: the default
-    face), labelled with FAP number and name."""
+@quiet_option
+def sheet(deprecated_model: str | None, model: str | None, output: str, high_level: bool, cell: int, columns: int,
+          whole_face: bool, fraction: float, faps: tuple[int, ...], view: str, decoding, show_progress: bool,
+          as_json: bool, quiet: bool) -> None:
+    """Contact sheet of every FAP at its extremes beside the neutral face of the model (-m/--model; default:
+    the default face), labelled with FAP number and name.  (A positional MODEL still works but is
+    deprecated.)"""
+    if deprecated_model is not None:
+        if model is not None:
+            raise click.UsageError("give the model once: -m/--model (the positional MODEL is deprecated)")
+        click.echo("warning: the positional MODEL is deprecated; use -m/--model", err=True)
+        model = deprecated_model
     if Path(output).suffix.lower() != ".png":
         raise click.BadParameter(f"{output}: expected a .png file name", param_hint="-o/--output")
     import mpeg4fa
@@ -158,13 +165,13 @@ def sheet(model: str | None, output: str, high_level: bool, cell: int, columns: 
     from ..render.sheet import contact_sheet
 
     check_gl()
-    face = mpeg4fa.load_model(model)
+    face = mpeg4fa.load_model(model, **decoding.model())
     info = contact_sheet(face, output, high_level=high_level, cell=cell, columns=columns, crop=not whole_face,
-                         fraction=fraction, view=view, faps=list(faps) or None)
+                         fraction=fraction, view=view, faps=list(faps) or None, decode_options=decoding.decode())
     if as_json:
         echo_json({"output": output, **info})
         return
     w, h = info["size"]
     click.echo(f"wrote {output}: {info['entries']} entries, {w}x{h}")
-    if info["missing_tables"]:
+    if info["missing_tables"] and not quiet:
         click.echo(f"no table for: {', '.join(info['missing_tables'])}", err=True)

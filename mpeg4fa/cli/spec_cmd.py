@@ -7,7 +7,7 @@ import dataclasses
 import click
 
 from .. import spec as S
-from ._common import echo_json, json_option
+from ._common import echo_json, json_option, quiet_option
 
 
 def _row(obj) -> dict:
@@ -34,7 +34,8 @@ def spec() -> None:
 @spec.command("fap")
 @click.argument("key")
 @json_option
-def spec_fap(key: str, as_json: bool) -> None:
+@quiet_option
+def spec_fap(key: str, as_json: bool, quiet: bool) -> None:
     """Show FAP KEY (number 1..68 or name)."""
     f = S.fap(key)
     row = _row(f)
@@ -48,7 +49,8 @@ def spec_fap(key: str, as_json: bool) -> None:
 @spec.command("fp")
 @click.argument("label")
 @json_option
-def spec_fp(label: str, as_json: bool) -> None:
+@quiet_option
+def spec_fp(label: str, as_json: bool, quiet: bool) -> None:
     """Show feature point LABEL (e.g. 3.1)."""
     p = S.feature_point(label)
     _print_row(f"feature point {p.label}", _row(p), as_json)
@@ -57,7 +59,8 @@ def spec_fp(label: str, as_json: bool) -> None:
 @spec.command("viseme")
 @click.argument("number", type=int)
 @json_option
-def spec_viseme(number: int, as_json: bool) -> None:
+@quiet_option
+def spec_viseme(number: int, as_json: bool, quiet: bool) -> None:
     """Show viseme NUMBER (0..14)."""
     v = S.viseme(number)
     _print_row(f"viseme {v.number} {v.label}", _row(v), as_json)
@@ -66,7 +69,8 @@ def spec_viseme(number: int, as_json: bool) -> None:
 @spec.command("expression")
 @click.argument("number", type=int)
 @json_option
-def spec_expression(number: int, as_json: bool) -> None:
+@quiet_option
+def spec_expression(number: int, as_json: bool, quiet: bool) -> None:
     """Show expression NUMBER (0..6)."""
     e = S.expression(number)
     _print_row(f"expression {e.number} {e.name}", _row(e), as_json)
@@ -75,7 +79,8 @@ def spec_expression(number: int, as_json: bool) -> None:
 @spec.command("list")
 @click.argument("table", type=click.Choice(["faps", "fps", "visemes", "expressions", "groups"]))
 @json_option
-def spec_list(table: str, as_json: bool) -> None:
+@quiet_option
+def spec_list(table: str, as_json: bool, quiet: bool) -> None:
     """List a whole table."""
     rows = {"faps": S.faps, "fps": S.feature_points, "visemes": S.visemes, "expressions": S.expressions,
             "groups": S.fap_groups}[table]()

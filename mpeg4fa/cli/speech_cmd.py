@@ -11,25 +11,26 @@ from pathlib import Path
 import click
 
 from ..errors import ExportError, ValidationError
-from ._common import InputPath, decimals_option, echo_json, finish_stream, json_option
+from ._common import (InputPath, decimals_option, deprecated_alias, echo_json, finish_stream, json_option,
+                      lang_option, model_option, output_option, progress_option, quiet_option)
+from ._decoding import decoding_options
 from .prosody_cmd import personality, prosody_option
 
 _FORMATS = ["auto", "plain", "pho", "textgrid", "espeak", "polly", "azure"]
 _ALPHABETS = ["auto", "ipa", "espeak", "sampa", "arpabet"]
 _fps_option = click.option("--fps", type=click.FloatRange(min=0, min_open=True), default=25.0, show_default=True,
                            help="Output frame rate.")
-_lang_option = click.option("--lang", default="en", show_default=True,
-                            help="Language: en, es (hand-written phoneme sets) or any espeak-ng language or "
-                            "voice (fr, de, ru, cmn, ...: phonemes derived from IPA).")
+_lang_option = lang_option("Language: en, es (hand-written phoneme sets) or any espeak-ng language or voice (fr, "
+                           "de, ru, cmn, ...: phonemes derived from IPA).")
 
 
 def _timing_options(f):
     f = click.option("--tier", default=None, help="TextGrid phone tier name (default: phones/phone/...).")(f)
     f = click.option("--alphabet", type=click.Choice(_ALPHABETS), default=None,
                      help="Alphabet of the labels (default: the format's own; plain/TextGrid: detected).")(f)
-    f = click.option("--format", "fmt", type=click.Choice(_FORMATS), default="auto", show_default=True,
-                     help="Timing file format (auto: by suffix and content).")(f)
-    return f
+    f = click.option("--timing-format", "fmt", type=click.Choice(_FORMATS), default="auto", show_default=True,
+                     help="Timing file format, an input syntax (auto: by suffix and content).")(f)
+    return deprecated_alias("--format", "fmt", metavar="FORMAT")(f)
 
 
 def _read(path, fmt, alphabet, tier):
@@ -38,12 +39,12 @@ def _read(path, fmt, alphabet, tier):
     return read_timings(path, format=fmt, alphabet=None if alphabet in (None, "auto") else alphabet, tier=tier)
 
 
-def _calibrated(model_path):
+def _calibrated(model_path, model_kw: dict | None = None):
     """(model, {"calibration": ...}) for closing the lips on that model's mesh."""
     from ..model import load_model
     from ..quality import closure_calibration
 
-    model = load_model(model_path or None)
+    model = load_model(model_path or None, **(model_kw or {}))
     return model, {"calibration": closure_calibration(model)}
 
 
@@ -54,13 +55,11 @@ def _summary(stream, timings) -> dict:
 
 @click.command("lipsync")
 @click.argument("timings", metavar="TIMINGS|AUDIO", type=InputPath())
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Output .fap file (or an FBA bitstream for a .fba suffix).")
+@output_option("Output .fap file (or an FBA bitstream for a .fba suffix).")
 @_fps_option
 @_lang_option
 @_timing_options
-@click.option("-m", "--model", "model_path", default=None, type=click.Path(dir_okay=False),
-              help="Calibrate the lip closure on this face model (jaw compensation, neutral lip gap).")
+@model_option("Calibrate the lip closure on this face model (jaw compensation, neutral lip gap).")
 @click.option("--visemes", is_flag=True, help="Also write FAP 1 viseme pairs (for viseme-table models).")
 @click.option("--transcript", default=None, help="Audio in: the words spoken (text or a text file): forced "
               "alignment.  Without it: phoneme recognition (English) or the acoustic fallback.")
@@ -70,9 +69,12 @@ def _summary(stream, timings) -> dict:
               help="Audio in: alignment confidence below which the transcript is refused.")
 @prosody_option("off")
 @decimals_option
+@decoding_options("scene", "model")
+@progress_option
 @json_option
+@quiet_option
 def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes, transcript, method,
-            min_confidence, prosody, prosody_seed, decimals, as_json):
+            min_confidence, prosody, prosody_seed, decimals, decoding, show_progress, as_json, quiet):
     """Phoneme timings (plain, .pho, TextGrid, espeak/Polly/Azure JSON) or speech audio (WAV, FLAC, OGG,
     MP3) -> low-level FAP stream (.fap, or .fba: an FBA bitstream)."""
     from ..fba.streams import write_stream
@@ -86,7 +88,7 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
 
         found = audio_timings(timings, transcript=transcript, lang=lang, method=method,
                               min_confidence=min_confidence)
-        for d in found.diagnostics:
+        for d in ([] if quiet else found.diagnostics):
             click.echo(str(d), err=True)
         t, lang = found.timings, found.pset
         extra = {"method": found.method, "confidence": found.confidence, "audio_s": found.audio_duration,
@@ -97,7 +99,7 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
         t = _read(timings, fmt, alphabet, tier)
     if not t.labels:
         raise ValidationError("no phonemes: the timing file is empty (nothing to animate)", source=timings)
-    cal = _calibrated(model_path)[1] if model_path else {}
+    cal = _calibrated(model_path, decoding.model())[1] if model_path else {}
     stream = run(t, fps=fps, lang=lang, visemes=visemes, **cal)
     if pers is not None:
         from ..prosody import apply_prosody, from_timings
@@ -115,23 +117,24 @@ def lipsync(timings, output, fps, lang, fmt, alphabet, tier, model_path, visemes
 
 @click.command("say")
 @click.argument("text")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Output .mp4 (rendered with audio), .fap, .fba (FBA bitstream) or .wav (stream + audio "
-                   "files are written).")
-@click.option("--lang", default=None,
-              help="Language or espeak-ng voice: en, es, fr, de, ru, en-gb, es-419, ... (default en).")
-@click.option("--voice", default=None, help="Deprecated alias of --lang.")
+@output_option("Output .mp4 (rendered with audio), .fap, .fba (FBA bitstream) or .wav (stream + audio files "
+               "are written).")
+@lang_option("Language or espeak-ng voice: en, es, fr, de, ru, en-gb, es-419, ...")
+@deprecated_alias("--voice", "lang")
 @_fps_option
 @click.option("--rate", type=click.IntRange(80, 450), default=175, show_default=True, help="Words per minute.")
-@click.option("-m", "--model", "model_path", type=click.Path(dir_okay=False), default=None,
-              help="Face model for .mp4 (default: the embedded default model); the lip closure is "
-              "calibrated on it (jaw compensation, neutral lip gap).")
+@model_option("Face model for .mp4 (default: the embedded default model); the lip closure is calibrated on it "
+              "(jaw compensation, neutral lip gap).")
 @click.option("--size", type=click.IntRange(16, 4096), default=512, show_default=True,
               help="Video size in pixels (.mp4; even).")
 @prosody_option("on")
 @decimals_option
+@decoding_options("scene", "model", "decode")
+@progress_option
 @json_option
-def say(text, output, lang, voice, fps, rate, model_path, size, prosody, prosody_seed, decimals, as_json):
+@quiet_option
+def say(text, output, lang, fps, rate, model_path, size, prosody, prosody_seed, decimals, decoding, show_progress,
+        as_json, quiet):
     """Text -> espeak-ng speech + phoneme events -> coarticulation -> FAP stream -> talking face.
 
     Emoticons :-) :-( ;-) :-D :-O become FAP 2 expression bookmarks at their word."""
@@ -151,16 +154,14 @@ def say(text, output, lang, voice, fps, rate, model_path, size, prosody, prosody
     folder = out.parent if str(out.parent) else Path(".")
     if not folder.is_dir():
         raise ExportError(f"{out}: folder {folder} does not exist")
-    if voice is not None:
-        click.echo("warning: --voice is deprecated; use --lang", err=True)
-    voice = lang or voice or "en"
+    voice = lang or "en"
     from ..speech.say import voice_and_language
 
     voice_and_language(voice)               # an unknown language fails before any model work
     pers = personality(prosody)
     model, cal = None, {}
     if ext == ".mp4" or model_path:
-        model, cal = _calibrated(model_path)
+        model, cal = _calibrated(model_path, decoding.model())
     u = run(text, lang=voice, fps=fps, rate=rate, **cal)
     if pers is not None:
         from ..prosody import apply_prosody, utterance_prosody
@@ -176,8 +177,9 @@ def say(text, output, lang, voice, fps, rate, model_path, size, prosody, prosody
     else:
         from ..animate import decode
         from ..render import render_video
+        from .render_cmd import _progress_bar
 
-        anim = decode(model, u.stream, exact=False)
+        anim = decode(model, u.stream, exact=False, **decoding.decode())
         try:
             fd, tmp = tempfile.mkstemp(suffix=".wav", prefix=".say-", dir=str(folder))
         except OSError as exc:
@@ -185,7 +187,8 @@ def say(text, output, lang, voice, fps, rate, model_path, size, prosody, prosody
         os.close(fd)
         try:
             write_wav(tmp, u.speech.samples, u.speech.sample_rate)
-            render_video(anim, out, audio=tmp, size=size)
+            with _progress_bar(show_progress and not quiet, "rendering") as bar:
+                render_video(anim, out, audio=tmp, size=size, progress=bar)
         finally:
             Path(tmp).unlink(missing_ok=True)
         written = [str(out)]
@@ -217,20 +220,24 @@ def _fmt_share(d: dict) -> str:
               help="Also measure closure on a decoded model (path; empty = the default model).")
 @click.option("--strict", is_flag=True, help="Exit 1 when any bilabial or rounded vowel fails or a FAP is "
               "outside its range.")
+@decoding_options("scene", "model", "stream")
 @json_option
-def quality(stream, timings_path, lang, fmt, alphabet, tier, closure_bound, mesh_model, strict, as_json):
+@quiet_option
+def quality(stream, timings_path, lang, fmt, alphabet, tier, closure_bound, mesh_model, strict, decoding, as_json,
+            quiet):
     """Lip-sync measures of a FAP stream: bilabial closure, rounded-vowel protrusion, labiodental tuck,
     turning points and jerk of the mouth opening."""
     from ..fba.streams import read_stream
     from ..quality import lipsync_quality, mesh_quality
 
-    s = read_stream(stream)
+    s = read_stream(stream, **decoding.stream())
     t = _read(timings_path, fmt, alphabet, tier)
     q = lipsync_quality(s, t, lang=lang, closure_bound=closure_bound)
     if mesh_model is not None:
         from ..model import load_model
 
-        q["mesh"] = mesh_quality(load_model(mesh_model or None), s, t, lang=lang, closure_bound=closure_bound)
+        q["mesh"] = mesh_quality(load_model(mesh_model or None, **decoding.model()), s, t, lang=lang,
+                                 closure_bound=closure_bound)
     if as_json:
         echo_json(_jsonable(q))
     else:

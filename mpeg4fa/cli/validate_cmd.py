@@ -4,24 +4,24 @@ from __future__ import annotations
 
 import click
 
-from ._common import InputPath, echo_json, plural
+from ._common import InputPath, echo_json, json_option, plural, quiet_option
+from ._decoding import decoding_options
 
 
 @click.command()
 @click.argument("scene", required=False, type=InputPath())
 @click.option("--stream", "stream", type=InputPath(), help="Also check this .fap against the model.")
-@click.option("--json", "as_json", is_flag=True, help="Print the findings as a JSON list.")
+@json_option
 @click.option("--strict", is_flag=True, help="Exit 1 when there are warnings.")
 @click.option("--select", default=None, help="Only these codes or prefixes (comma-separated, e.g. FDP,MOT003).")
 @click.option("--ignore", default=None, help="Drop these codes or prefixes.")
 @click.option("--no-motion", is_flag=True, help="Skip the decode-based motion checks (MOT*).")
-@click.option("--face", default=None, help="DEF name of the Face to check (D9).")
-@click.option("--strict-bifs", is_flag=True,
-              help="BIFS as GPAC reads it: node-type findings and D17 aliases are errors, one top node in BT (D18).")
+@decoding_options("stream", include=("face", "strict_bifs"))
 @click.option("--list-codes", is_flag=True, help="List every finding code and exit.")
 @click.option("--info/--no-info", "show_info", default=False, help="Show info-level findings in text output.")
-def validate(scene, stream, as_json, strict, select, ignore, no_motion, face, strict_bifs, list_codes,
-             show_info) -> None:
+@quiet_option
+def validate(scene, stream, as_json, strict, select, ignore, no_motion, decoding, list_codes, show_info,
+             quiet) -> None:
     """Check face model SCENE (the default model when omitted) for authoring problems.
 
     Exit status: 0 clean, 1 warnings under --strict, 2 errors.
@@ -40,8 +40,9 @@ def validate(scene, stream, as_json, strict, select, ignore, no_motion, face, st
         from ..model import default_model_path
 
         scene = str(default_model_path())
-    findings = run(scene, stream=stream, select=select, ignore=ignore, motion=not no_motion, face=face,
-                   strict_bifs=strict_bifs)
+    findings = run(scene, stream=stream, select=select, ignore=ignore, motion=not no_motion,
+                   face=decoding.get("face"), strict_bifs=decoding.get("strict_bifs"),
+                   stream_options=decoding.stream())
     if as_json:
         echo_json([f.as_dict() for f in findings])
     else:
@@ -55,5 +56,7 @@ def validate(scene, stream, as_json, strict, select, ignore, no_motion, face, st
             hint = f"  (hint: {f.hint})" if f.hint else ""
             click.echo(f"  {loc:>9s}  {f.severity:7s} {f.code}  {f.message}{hint}")
         counts = {s: sum(1 for f in findings if f.severity == s) for s in ("error", "warning", "info")}
-        click.echo(f"{plural(counts['error'], 'error')}, {plural(counts['warning'], 'warning')}, {plural(counts['info'], 'note')}", err=True)
+        if not quiet:
+            click.echo(f"{plural(counts['error'], 'error')}, {plural(counts['warning'], 'warning')}, "
+                       f"{plural(counts['info'], 'note')}", err=True)
     click.get_current_context().exit(exit_status(findings, strict))

@@ -8,7 +8,9 @@ from pathlib import Path
 
 import click
 
-from ._common import echo_json, json_option
+from ._common import (InputPath, echo_json, json_option, model_option, output_option, port_option,
+                      progress_option, quiet_option)
+from ._decoding import decoding_options
 
 
 def _mb(n: int | None) -> str:
@@ -16,12 +18,10 @@ def _mb(n: int | None) -> str:
 
 
 @click.command("web")
-@click.argument("stream", required=False, type=click.Path(dir_okay=False))
-@click.option("-m", "--model", "model_path", type=click.Path(dir_okay=False),
-              help="Face scene (.wrl, .wrl.gz, .bt); default: the embedded default model.")
-@click.option("-o", "--output", required=True, type=click.Path(file_okay=False, path_type=Path),
-              help="Folder of the page (created; its files replaced).")
-@click.option("--audio", type=click.Path(dir_okay=False, path_type=Path),
+@click.argument("stream", required=False, type=InputPath())
+@model_option()
+@output_option("Folder of the page (created; its files replaced).", folder=True, path_type=Path)
+@click.option("--audio", type=InputPath(path_type=Path),
               help="PCM WAV played with the animation (its time 0 = the stream's time 0).")
 @click.option("--max-targets", type=click.IntRange(min=1), default=64, show_default=True,
               help="Most morph targets per mesh (exact reductions first, else a truncated SVD basis).")
@@ -36,13 +36,14 @@ def _mb(n: int | None) -> str:
 @click.option("--title", default=None, help="Page title (default: the stream's name).")
 @click.option("--serve", is_flag=True, help="Then serve the folder on http://127.0.0.1:PORT/ until Ctrl-C "
               "(without STREAM: serve an existing page).")
-@click.option("--port", type=click.IntRange(0, 65535), default=0, show_default=True,
-              help="Port for --serve (0: a free one).")
+@port_option(0, "Port for --serve (0: a free one).")
 @click.option("--strict", is_flag=True, help="Exit 1 when the error exceeds --max-error.")
+@decoding_options("scene", "model", "stream", "decode")
+@progress_option
 @json_option
-@click.option("-q", "--quiet", is_flag=True, help="Do not print warnings.")
+@quiet_option
 def web(stream, model_path, output, audio, max_targets, basis, morph_normals, meters_per_unit, max_error,
-        title, serve, port, strict, as_json, quiet):
+        title, serve, port, strict, decoding, show_progress, as_json, quiet):
     """Write a self-contained web page (index.html, face.glb, the audio, three.js, the player) that plays
     STREAM on the face locked to the sound, with play/pause, scrubbing, an orbit camera and the FAP curves."""
     from ..web import ERROR_GOAL_MM, serve as make_server
@@ -65,9 +66,9 @@ def web(stream, model_path, output, audio, max_targets, basis, morph_normals, me
                 read_audio(audio)
             except ExportError as exc:
                 raise ValidationError(exc.message.removeprefix(f"{audio}: "), source=str(audio)) from None
-        model = load_model(model_path)
-        fap_stream = read_fap(stream)
-        anim = decode(model, fap_stream)
+        model = load_model(model_path, **decoding.model())
+        fap_stream = read_fap(stream, **decoding.stream())
+        anim = decode(model, fap_stream, **decoding.decode())
         diags = list(fap_stream.warnings) + list(anim.warnings)
         report = write_site(anim, output, stream=fap_stream, audio=audio, max_targets=max_targets, basis=basis,
                             normals=morph_normals, meters_per_unit=meters_per_unit, title=title or Path(stream).stem,

@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import spec
+from .. import options as _options, spec
 from ..errors import Diagnostic, ValidationError
 
-RANGE_CHECKS = ("default", "strict", "lenient")
+RANGE_CHECKS = _options.choices("range_check")   # D10 (the table: mpeg4fa.options)
 
 #: FAP 1 fields (D5, MPEG4-FBA.md §2.2): name, low, high.
 VISEME_FIELDS: tuple[tuple[str, int, int], ...] = (
@@ -82,9 +82,7 @@ def units(fap_id: int) -> str:
 
 
 def check_range_mode(range_check: str) -> str:
-    if range_check not in RANGE_CHECKS:
-        raise ValidationError(f"range_check must be one of {', '.join(RANGE_CHECKS)}, not {range_check!r}")
-    return range_check
+    return _options.check("range_check", range_check)
 
 
 def range_message(fap_id: int, value: float, range_check: str) -> tuple[str, str] | None:

@@ -26,6 +26,7 @@ from typing import IO
 
 import numpy as np
 
+from .. import options as _opts
 from ..errors import Diagnostic, LimitError, ParseError, UnsupportedError, ValidationError
 from . import checks as C
 from ..limits import FAP_RECORD_BYTES, MAX_NUMBER_CHARS, Limits, default_limits, short_token
@@ -112,9 +113,7 @@ def _content_lines(data: bytes, lno0: int = 0) -> tuple[np.ndarray, np.ndarray, 
 
 def _options(lenient: bool, range_check: str, v20_divisor: float) -> None:
     C.check_range_mode(range_check)
-    if isinstance(v20_divisor, bool) or not isinstance(v20_divisor, (int, float, np.integer, np.floating)) \
-            or not math.isfinite(v20_divisor) or v20_divisor <= 0:
-        raise ValidationError(f"v20_divisor must be a finite number > 0, not {v20_divisor!r} (D14)")
+    _opts.check("v20_divisor", v20_divisor)     # D14 (the table: mpeg4fa.options)
 
 
 # -------------------------------------------------------------------------------------------- header

@@ -18,6 +18,7 @@ from typing import IO
 
 import numpy as np
 
+from .. import options as _options
 from ..errors import Diagnostic, ValidationError
 from ..fap import FapStream
 from ..fap import checks as C
@@ -29,8 +30,8 @@ from .tables import (
     QP, bound_from_m, decoded_fps, default_bounds, high_bound,
 )
 
-ALPHABET_DEFAULTS = ("per_intra", "once")
-LEGACY_START_CODES = ("accept", "refuse")
+ALPHABET_DEFAULTS = _options.choices("alphabet_defaults")     # D15 (the table: mpeg4fa.options)
+LEGACY_START_CODES = _options.choices("legacy_start_codes")
 #: Bits made available at each plane start (a plane is far shorter; skip runs refill as they go).
 PLANE_MARGIN = 1 << 15
 
@@ -72,12 +73,8 @@ def is_fba(data: bytes) -> bool:
 
 
 def _check_options(alphabet_defaults: str, legacy_start_codes: str, range_check: str) -> None:
-    if alphabet_defaults not in ALPHABET_DEFAULTS:
-        raise ValidationError(f"alphabet_defaults must be one of {', '.join(ALPHABET_DEFAULTS)}, not "
-                              f"{alphabet_defaults!r} (D15)")
-    if legacy_start_codes not in LEGACY_START_CODES:
-        raise ValidationError(f"legacy_start_codes must be one of {', '.join(LEGACY_START_CODES)}, not "
-                              f"{legacy_start_codes!r} (D15)")
+    _options.check("alphabet_defaults", alphabet_defaults)
+    _options.check("legacy_start_codes", legacy_start_codes)
     C.check_range_mode(range_check)
 
 

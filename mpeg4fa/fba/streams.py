@@ -46,8 +46,13 @@ def sniff(path: str | os.PathLike | IO[bytes]) -> bool:
 
 def read_stream(path: str | os.PathLike | IO[bytes], *, lenient: bool = False, range_check: str = "default",
                 v20_divisor: float = 1, alphabet_defaults: str = "per_intra",
-                legacy_start_codes: str = "accept", info: FbaInfo | None = None) -> FapStream:
-    """A whole FAP stream from a .fap file or an FBA bitstream (detected by its start code)."""
+                legacy_start_codes: str = "accept", info: FbaInfo | None = None, **unknown) -> FapStream:
+    """A whole FAP stream from a .fap file or an FBA bitstream (detected by its start code).  The options are
+    those of :data:`mpeg4fa.options.OPTIONS` (stage "stream")."""
+    if unknown:
+        from .. import options as _options
+
+        _options.check_keywords("read_stream", unknown, _options.names("stream") + ("info",))
     if sniff(path):
         return read_fba(path, alphabet_defaults=alphabet_defaults, legacy_start_codes=legacy_start_codes,
                         range_check=range_check, info=info)

@@ -30,13 +30,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import options as _options
 from .._io import atomic_open
 from ..errors import Diagnostic, ValidationError
 from ..fap import FapStream, write_fap
 from ..fap.checks import check_values
 from . import _kernel
 from .arith import adaptive, encode_segment
-from .reader import ALPHABET_DEFAULTS
 from .tables import (
     END_CODE, GROUPS, LOW_FAPS, MARKERS, MAX_BOUND_M, OBJECT_START, QP, RANGE_DELTA, REWIND, ZERO_RUN,
     bound_from_m, decoded_fps, default_bounds, frame_rate_fields, high_bound, nearest_frame_rate_fields,
@@ -452,9 +452,7 @@ def _check_args(stream: FapStream, quant: int, intra_every: int | None, alphabet
         raise ValidationError(f"write_fba takes a FapStream, not {type(stream).__name__}")
     if isinstance(quant, bool) or not isinstance(quant, (int, np.integer)) or not 0 <= quant <= 31:
         raise ValidationError(f"quant must be an integer 0..31 (fap_quant, 5 bits; §7.3), not {quant!r}")
-    if alphabet_defaults not in ALPHABET_DEFAULTS:
-        raise ValidationError(f"alphabet_defaults must be one of {', '.join(ALPHABET_DEFAULTS)}, not "
-                              f"{alphabet_defaults!r} (D15)")
+    _options.check("alphabet_defaults", alphabet_defaults)     # D15 (the table: mpeg4fa.options)
     if intra_every is None:
         return max(1, int(round(float(stream.fps))))
     if isinstance(intra_every, bool) or not isinstance(intra_every, (int, np.integer)) or intra_every < 1:

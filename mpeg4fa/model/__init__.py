@@ -32,10 +32,16 @@ def default_model_path() -> Path:
 def load_model(path: str | Path | None = None, *, face: str | None = None,
                fapu: Mapping[str, float] | None = None, displacement_order: str = "vertex",
                fit: str = "ignore", scene_format: str = "auto", strict_bifs: bool = False,
-               limits=None) -> FaceModel:
+               limits=None, **unknown) -> FaceModel:
     """Load a scene file (VRML97 / BT, D9) and build its :class:`FaceModel`; ``None`` = the default model.
-    ``limits``: :class:`mpeg4fa.limits.Limits` for the scene reader and the model (default: the process's)."""
-    from .. import scene as _scene
+    ``limits``: :class:`mpeg4fa.limits.Limits` for the scene reader and the model (default: the process's).
+    The options are those of :data:`mpeg4fa.options.OPTIONS` (stages "scene" and "model")."""
+    from .. import options as _options, scene as _scene
+
+    if unknown:
+        _options.check_keywords("load_model", unknown, _options.names("scene", "model") + ("limits",))
+    _options.checked({"scene_format": scene_format, "strict_bifs": strict_bifs, "face": face, "fit": fit,
+                      "displacement_order": displacement_order})
 
     p = default_model_path() if path is None else Path(path)
     sc = _scene.load(p, format=scene_format, strict_bifs=strict_bifs, limits=limits)

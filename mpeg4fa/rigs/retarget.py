@@ -35,9 +35,11 @@ def output_suffix(to: str | None = None, from_: str | None = None, onto: str | N
 def retarget_file(input: str, output: str, *, to: str | None = None, from_: str | None = None,
                   onto: str | None = None, map_file: str | None = None, fmt: str | None = None,
                   viseme_format: str = "auto", fps: float = 25.0, capture_fps: float = 60.0,
-                  highlevel: bool = False, lenient: bool = False) -> tuple[dict[str, Any], list[Diagnostic]]:
+                  highlevel: bool = False, lenient: bool = False,
+                  read_options: dict[str, Any] | None = None) -> tuple[dict[str, Any], list[Diagnostic]]:
     """Run one conversion (exactly one of ``to``, ``from_``, ``onto``); returns (summary, warnings).  The output
-    is written atomically; bad input raises a positioned :class:`~mpeg4fa.errors.Mpeg4faError`."""
+    is written atomically; bad input raises a positioned :class:`~mpeg4fa.errors.Mpeg4faError`.
+    read_options: more keywords of the FAP stream reader (``mpeg4fa.options`` stage "stream")."""
     from .. import rigs
 
     if sum(x is not None for x in (to, from_, onto)) != 1:
@@ -69,7 +71,7 @@ def retarget_file(input: str, output: str, *, to: str | None = None, from_: str 
     else:
         from ..fba.streams import read_stream as read_fap   # .fap or an FBA bitstream (by its start code)
 
-        stream = read_fap(input, lenient=lenient)
+        stream = read_fap(input, lenient=lenient, **(read_options or {}))
         diags += stream.warnings
         if onto is not None:
             from .glb import animate_onto

@@ -34,7 +34,8 @@ def _error_finding(code: str, exc: Mpeg4faError, source: str) -> Finding:
 
 
 def validate(scene: Any, *, stream: Any = None, select: Any = None, ignore: Any = None, motion: bool = True,
-             face: str | None = None, strict_bifs: bool = False) -> list[Finding]:
+             face: str | None = None, strict_bifs: bool = False,
+             stream_options: dict | None = None) -> list[Finding]:
     """Validate a face model.
 
     scene: a path (``.wrl``, ``.wrl.gz``, ``.bt``) or a parsed :class:`~mpeg4fa.scene.nodes.Scene`.
@@ -42,6 +43,7 @@ def validate(scene: Any, *, stream: Any = None, select: Any = None, ignore: Any 
     select / ignore: code prefixes (``"FDP,MOT003"``) to keep / drop.  motion: run the MOT* decode checks.
     strict_bifs: D17 aliases are errors (SYN001), node-type findings BIF001 are errors, and a BT scene must
     have one Group/OrderedGroup at the top (BIF002) — the D18 form GPAC's MP4Box accepts.
+    stream_options: keywords of the stream reader (``mpeg4fa.options`` stage "stream": lenient, v20_divisor, ...).
     """
     from ..scene.nodes import Scene
 
@@ -93,7 +95,7 @@ def validate(scene: Any, *, stream: Any = None, select: Any = None, ignore: Any 
     if stream is not None:
         from .stream_checks import check_stream
 
-        check_stream(model, stream, col)
+        check_stream(model, stream, col, stream_options)
     return _sorted(col.findings)
 
 

@@ -12,13 +12,13 @@ from ..errors import ParseError
 from .findings import Collector
 
 
-def check_stream(model, stream, col: Collector) -> None:
+def check_stream(model, stream, col: Collector, read_options: dict | None = None) -> None:
     from ..fap import FapStream
     from ..fba.streams import read_stream
 
     if not isinstance(stream, FapStream):
         try:
-            stream = read_stream(Path(stream))   # .fap or FBA bitstream (by its start code)
+            stream = read_stream(Path(stream), **(read_options or {}))   # .fap or FBA (by its start code)
         except ParseError as exc:
             col.findings.append(_finding(exc, str(stream)))
             return
