@@ -73,10 +73,11 @@ def _warnings(diags: list) -> dict[str, Any]:
 
 
 def _decoder_options(o: dict):
-    """The decoder options (``mpeg4fa.options``) among a task's click values, as API values."""
+    """The decoder options (``mpeg4fa.options``) among a task's click values, as API values (the defaults for
+    the ones not given)."""
     from ..options import OPTIONS, DecoderOptions
 
-    return DecoderOptions.from_cli({k: v for k, v in o.items() if k in OPTIONS})
+    return DecoderOptions.from_cli({k: o.get(k) for k in OPTIONS})
 
 
 def _model(path: str | None, **kw: Any):
