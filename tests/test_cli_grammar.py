@@ -26,7 +26,7 @@ STAGES: dict[str, tuple[str, ...]] = {
     "sheet": ("scene", "model", "decode"), "say": ("scene", "model", "decode"), "lipsync": ("scene", "model"),
     "quality": ("scene", "model", "stream"), "batch quality": ("scene", "model", "stream"),
     "validate": ("stream",), "batch validate": ("stream",), "info": ("scene", "stream"),
-    "fap convert": ("stream",), "batch convert": ("stream",), "scene convert": ("scene",),
+    "fap convert": ("stream",), "demo": ("decode",), "batch convert": ("stream",), "scene convert": ("scene",),
 }
 #: commands that read FAP streams: a truncated file's error suggests --lenient, which they must accept
 READS_STREAMS = {name for name, st in STAGES.items() if "stream" in st} | {"retarget", "batch retarget"}
@@ -276,3 +276,32 @@ def test_docs_cli_lists_every_command():
     for path in BY_NAME:
         if not path.startswith("batch "):
             assert f"`{path}`" in text, path
+
+
+def test_table_matches_decisions_options_at_a_glance(realdata):
+    """Every option of DECISIONS.md's "Options at a glance" is in the table, with its decision and its values
+    (default first) — read from the decisions text, not from the code."""
+    import re
+
+    text = (realdata.parent / "spec" / "DECISIONS.md").read_text(encoding="utf-8")
+    glance = text.split("## Options at a glance", 1)[1]
+    rows = [r for r in glance.splitlines() if r.startswith("| `")]
+    assert len(rows) >= 16
+    for row in rows:
+        name, values, decision = [c.strip() for c in row.strip("|").split(" | ")]
+        name = name.strip("`")
+        opt = O.OPTIONS[name]
+        assert opt.decision == decision, name
+        first = re.findall(r"`([^`]*)`", values)[0]
+        assert repr(opt.default).replace("'", '"') == first, (name, first)
+        if opt.kind == "choice":
+            assert [f'"{c}"' for c in opt.choices] == re.findall(r"`([^`]*)`", values), name
+
+
+def test_render_vreng_file_with_v20_divisor(realdata, tmp_path):
+    """The issue's example: `render jag.fap --v20-divisor 20` (D14) works, and divides what decode divides."""
+    jag = realdata / "vreng" / "jag.fap"
+    r = run("render", jag, "--v20-divisor", "20", "-o", tmp_path / "jag.png", "--size", "64", "--frame", "10", "-q")
+    assert r.returncode == 0 and (tmp_path / "jag.png").stat().st_size > 0, r.stderr
+    r = run("render", jag, "--v20-divisor", "20", "-o", tmp_path / "j.png", "--size", "64", "--json")
+    assert json.loads(r.stdout)["frames"] == 1

@@ -191,7 +191,7 @@ def quality_item(item: dict, out_path: Path, o: dict) -> dict[str, Any]:
                            alphabet=None if alphabet in (None, "auto") else alphabet, tier=o.get("tier"))
     lang = o.get("lang", "en")
     q = lipsync_quality(stream, timings, lang=lang, closure_bound=o.get("closure_bound"))
-    mesh_model = o.get("mesh_model")
+    mesh_model = o.get("model_path") or o.get("mesh_model")
     if mesh_model is not None:
         q["mesh"] = mesh_quality(_model(mesh_model or None, **dec.model()), stream, timings, lang=lang,
                                  closure_bound=o.get("closure_bound"))
@@ -281,8 +281,9 @@ def warm(task: str, o: dict) -> None:
         import mpeg4fa.quality  # noqa: F401
         import mpeg4fa.speech  # noqa: F401
 
-        if o.get("mesh_model") is not None:
-            _model(o.get("mesh_model") or None)
+        mesh_model = o.get("model_path") or o.get("mesh_model")
+        if mesh_model is not None:
+            _model(mesh_model or None, **_decoder_options(o).model())
     elif task in ("convert", "validate"):
         import mpeg4fa.fap  # noqa: F401
 

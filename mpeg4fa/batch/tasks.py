@@ -129,7 +129,8 @@ register_task(Task(
 register_task(Task(
     "quality", f"{_ITEMS}:quality_item", ".quality.json", "Lip-sync quality measures of FAP streams.",
     cli=("mpeg4fa.cli.speech_cmd", "quality", ("lang", "fmt", "alphabet", "tier", "closure_bound",
-                                               "mesh_model", *_options.names("scene", "model", "stream"))),
+                                               "mesh_model", "model_path",
+                                               *_options.names("scene", "model", "stream"))),
     extra_cli=("mpeg4fa.cli.batch_cmd", "quality_extra"), needs=("timings",), warm=_WARM))
 register_task(Task(
     "convert", f"{_ITEMS}:convert_item", ".fap", "Rewrite FAP streams as canonical version 2.1 (fap convert).",

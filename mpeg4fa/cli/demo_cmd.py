@@ -17,6 +17,7 @@ import click
 import numpy as np
 
 from ._common import echo_json, output_option, json_option, progress_option, quiet_option
+from ._decoding import decoding_options
 from .prosody_cmd import personality, prosody_option
 
 TEXT = "Hello! Welcome to mpeg4fa, the open MPEG-4 face :-)"
@@ -45,10 +46,11 @@ _ 1.10 1.40
 @click.option("--size", default=512, show_default=True, type=click.IntRange(16, 4096), help="Video size in pixels.")
 @click.option("--no-video", is_flag=True, help="Skip the MP4 and the contact sheet.")
 @prosody_option("on")
+@decoding_options("decode")
 @progress_option
 @json_option
 @quiet_option
-def demo(out_dir: str, text: str, size: int, no_video: bool, prosody: str, prosody_seed: int | None,
+def demo(out_dir: str, text: str, size: int, no_video: bool, prosody: str, prosody_seed: int | None, decoding,
          show_progress: bool, as_json: bool, quiet: bool) -> None:
     """Run the whole pipeline on the default face model and print where the outputs are."""
     import mpeg4fa
@@ -95,7 +97,7 @@ def demo(out_dir: str, text: str, size: int, no_video: bool, prosody: str, proso
     stream = stream.rounded(0)       # integer FAP values, as the standard's are (and as the file holds them)
     write_fap(stream, out / "demo.fap")
     written["fap"] = str(out / "demo.fap")
-    anim = mpeg4fa.decode(model, stream)
+    anim = mpeg4fa.decode(model, stream, **decoding.decode())
     for key, name in (("npz", "demo.npz"), ("glb", "demo.glb"), ("usd", "demo.usdc")):
         opts = {"audio": str(audio)} if audio is not None and key != "npz" else {}
         export(anim, out / name, **opts)
@@ -108,7 +110,7 @@ def demo(out_dir: str, text: str, size: int, no_video: bool, prosody: str, proso
     if not no_video:
         render_video(anim, out / "demo.mp4", audio=audio, size=size)
         written["mp4"] = str(out / "demo.mp4")
-        contact_sheet(model, out / "sheet.png")
+        contact_sheet(model, out / "sheet.png", decode_options=decoding.decode())
         written["sheet"] = str(out / "sheet.png")
     elapsed = time.perf_counter() - t0
     if as_json:

@@ -218,18 +218,23 @@ def _fmt_share(d: dict) -> str:
               help="Inner-lip gap (MNS units) counted as closed (default: the phoneme set's, 20).")
 @click.option("--mesh", "mesh_model", is_flag=False, flag_value="", default=None,
               help="Also measure closure on a decoded model (path; empty = the default model).")
+@model_option("Also measure closure on this decoded face model (as --mesh PATH).")
 @click.option("--strict", is_flag=True, help="Exit 1 when any bilabial or rounded vowel fails or a FAP is "
               "outside its range.")
 @decoding_options("scene", "model", "stream")
 @json_option
 @quiet_option
-def quality(stream, timings_path, lang, fmt, alphabet, tier, closure_bound, mesh_model, strict, decoding, as_json,
-            quiet):
+def quality(stream, timings_path, lang, fmt, alphabet, tier, closure_bound, mesh_model, model_path, strict, decoding,
+            as_json, quiet):
     """Lip-sync measures of a FAP stream: bilabial closure, rounded-vowel protrusion, labiodental tuck,
     turning points and jerk of the mouth opening."""
     from ..fba.streams import read_stream
     from ..quality import lipsync_quality, mesh_quality
 
+    if model_path is not None:
+        if mesh_model:
+            raise click.UsageError("give the model once: -m/--model or --mesh PATH")
+        mesh_model = model_path
     s = read_stream(stream, **decoding.stream())
     t = _read(timings_path, fmt, alphabet, tier)
     q = lipsync_quality(s, t, lang=lang, closure_bound=closure_bound)
