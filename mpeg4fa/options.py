@@ -81,11 +81,11 @@ class Option:
                 raise ValidationError(f"{self.name} must be one of {', '.join(map(repr, self.choices))}, not "
                                       f"{value!r}{self.where()}")
         elif self.kind == "mirror":
-            ok = value is False or value is True or value in ("lr", "io")
+            ok = _in(value, (False, True, "lr", "io"))
             if not ok:
                 raise ValidationError(f"mirror must be False, True, 'lr' or 'io', not {value!r}{self.where()}")
         elif self.kind == "bool":
-            ok = isinstance(value, bool) or type(value).__name__ == "bool_"
+            ok = _in(value, (False, True))
         elif self.kind == "number":
             ok = not isinstance(value, (bool, str, bytes)) and _positive(value)
             if not ok:
@@ -95,8 +95,8 @@ class Option:
         elif self.kind == "name":
             ok = value is None or isinstance(value, str)
         if not ok:
-            raise ValidationError(f"{self.name} must be {self.values_doc.replace(chr(92) + '|', 'or')}, not "
-                                  f"{value!r}{self.where()}")
+            allowed = self.values_doc.replace("\\|", "or").replace("`", "")
+            raise ValidationError(f"{self.name} must be {allowed}, not {value!r}{self.where()}")
         return value
 
     def from_cli(self, value: Any) -> Any:
@@ -127,6 +127,14 @@ class Option:
         if isinstance(value, (int, float)):
             return [self.cli, _num(value)]
         return [self.cli, str(value)]
+
+
+def _in(value: Any, allowed: tuple) -> bool:
+    """``value in allowed`` that never raises (an array or an odd type is simply not allowed)."""
+    try:
+        return bool(value in allowed)
+    except (TypeError, ValueError):
+        return False
 
 
 def _positive(v: Any) -> bool:
