@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from mpeg4fa import spec
-from mpeg4fa.errors import Mpeg4faError, ValidationError
+from mpeg4fa.errors import ValidationError
 
 import igl  # noqa: F401  (a required dependency: imported, never skipped for)
 
@@ -276,7 +276,7 @@ def test_fold_free_envelope_on_a_grid():
     triangle turns over (checked by the triangle normals, independently of the solver)."""
     from types import SimpleNamespace
 
-    from mpeg4fa.authoring.effects import UNFOLD_MARGIN, EffectBuilder
+    from mpeg4fa.authoring.builder import UNFOLD_MARGIN, EffectBuilder
     from mpeg4fa.authoring.rig import SkinGeometry
 
     n = 31

@@ -2,7 +2,7 @@
 
 MPEG-4 has FAP 3 rotate the jaw without moving the lip contour, so the skin between the held lower lip and the
 chin stretches over the lowered incisors; :func:`jaw_clearance` measures, at every interval border (D2), how far
-the skin falls behind the teeth and pushes it out by that much as a smooth bump (``EffectBuilder._k_jaw_rotate``
+the skin falls behind the teeth and pushes it out by that much as a smooth bump (``kinds/jaw_rotate.py``
 adds it to the skin table, linearly between the borders as the table stores it, D3).
 """
 
@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from .effects import EffectBuilder
+    from .builder import EffectBuilder
 
 #: radius (model units) of the smooth bump by which open_jaw pushes the chin skin out over the lower teeth
 JAW_PUSH_RADIUS = 9.0

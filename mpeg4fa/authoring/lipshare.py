@@ -1,6 +1,6 @@
 """Shared lip weights: one fold-free weight per lip (or per mouth corner), shared out among its FAPs.
 
-Used by :class:`~mpeg4fa.authoring.effects.EffectBuilder` for recipes with ``shared = true``:
+Used by :class:`~mpeg4fa.authoring.builder.EffectBuilder` for recipes with ``shared = true`` (the ``lip`` kind, ``kinds/lip.py``):
 
 * ``side = "upper"/"lower"`` (:func:`lip_shared`): the mid-lip FAPs 4, 5, 8–11, 51, 52, 55–58;
 * ``side = "any"`` (:func:`corner_shared`): the lip-corner FAPs 6, 7, 12, 13, 53, 54, 59, 60.
@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import weights as W
-from .effects import UNFOLD_MARGIN, Effect, EffectBuilder, MeshMotion
+from .builder import UNFOLD_MARGIN, Effect, EffectBuilder, MeshMotion
 from .paths import _path
 
 #: shared lip groups: the hats along the lip contour are at least this many times |D| wide (Gaussian width)

@@ -8,7 +8,6 @@ Recipes are read from the ``facedefs/`` data folder (:func:`mpeg4fa._data.data_d
 from __future__ import annotations
 
 import copy
-import re
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -18,11 +17,11 @@ import numpy as np
 from .. import spec
 from .._data import data_dir
 from ..errors import ValidationError
+from .kinds import KINDS as _KIND_TABLE
+from .lengths import length  # noqa: F401  (re-exported: recipe lengths)
 
-KINDS = ("skin", "band", "lip", "jaw_rotate", "jaw_translate", "eyelid", "eyeball_rotate", "eyeball_thrust", "pupil",
-         "tongue", "tongue_roll", "head_rotate")
-
-_LEN = re.compile(r"^\s*([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(IRISD0|ES0|ENS0|MNS0|MW0|mm)?\s*$")
+#: the recipe kinds: the names of the one registry (:data:`mpeg4fa.authoring.kinds.KINDS`)
+KINDS = tuple(_KIND_TABLE)
 
 
 def facedefs_dir():
@@ -53,24 +52,6 @@ def _read_toml(name: str, path: str | Path | None = None) -> tuple[dict[str, Any
         line = getattr(exc, "lineno", None)
         col = getattr(exc, "colno", None)
         raise ValidationError(f"invalid TOML: {exc}", source=src, line=line, col=col) from None
-
-
-def length(value: Any, fapu: dict[str, float], where: str) -> float:
-    """A recipe length: a number (model units) or a string '0.4 MW0' (a multiple of a raw FAPU distance)."""
-    if isinstance(value, bool):
-        raise ValidationError(f"{where}: expected a length, got {value!r}")
-    if isinstance(value, (int, float)):
-        v = float(value)
-    elif isinstance(value, str):
-        m = _LEN.match(value)
-        if not m:
-            raise ValidationError(f"{where}: expected a length like '0.4 MW0' or a number, got {value!r}")
-        v = float(m.group(1)) * (fapu[m.group(2)] if m.group(2) and m.group(2) != "mm" else 1.0)
-    else:
-        raise ValidationError(f"{where}: expected a length, got {type(value).__name__}")
-    if not np.isfinite(v):
-        raise ValidationError(f"{where}: length is not finite")
-    return v
 
 
 def _mirror_label(label: str) -> str:

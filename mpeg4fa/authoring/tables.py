@@ -17,7 +17,9 @@ import numpy as np
 
 from .. import spec
 from ..scene.nodes import Node, Scene
-from .effects import Effect, EffectBuilder, rotation_matrix
+from . import kinds
+from .builder import Effect, EffectBuilder
+from .paths import rotation_matrix
 from .rig import Rig
 
 #: displacements below this (model units) at every border are dropped (sparse tables)
@@ -61,7 +63,7 @@ class TableBuilder:
         self.unit = self.eff.unit
         self.effects: dict[int, Effect] = {}
         for f in range(3, 69):
-            self.effects[f] = self.eff.build(recipes[f])
+            self.effects[f] = kinds.build(self.eff, recipes[f])
         self.ifs: dict[str, Node] = {}
         self.shapes: dict[str, Node] = {}
         self.transforms: dict[str, Node] = {}

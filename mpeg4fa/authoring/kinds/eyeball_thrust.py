@@ -1,0 +1,44 @@
+"""``eyeball_thrust`` (FAPs 27/28): the eyeball moves in depth as a mesh table, the lids follow."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .. import weights as W
+from ..builder import Effect, EffectBuilder, MeshMotion
+from ..paths import _path
+from ._eye import eye_mesh_fallback, eye_side
+
+
+def build(eb: EffectBuilder, r: dict[str, Any]) -> Effect:
+    """The eyeball (sclera, iris, pupil) moves in depth as a mesh table, so its trajectory may saturate
+    (``segments``; a FaceDefTransform translation is linear in the FAP, D4), and the lids and the skin
+    round the eye opening follow it (``lid_follow``, default 1: the lids stay draped over the eyeball),
+    fading out over ``follow_falloff`` (default 1.2 IRISD0) beyond ``follow_core`` (default 0.6 IRISD0)
+    from the pupil."""
+    fap = r["fap"]
+    side = eye_side(r)
+    groups = ("eye_l", "pupil_l") if side > 0 else ("eye_r", "pupil_r")
+    axis = np.array([0.0, 0.0, 1.0])
+    parts = [p for p in eb.rig.parts if p.group in groups]
+    if not parts:
+        return eye_mesh_fallback(eb, r, side, "translate", axis)
+    path = _path(r, fap, eb.unit[fap])
+    moves = []
+    for part in parts:
+        n = len(part.vertices)
+        moves.append(MeshMotion(part.name, np.arange(n),
+                                lambda a, n=n: np.broadcast_to(path(a), (n, 3)).copy()))
+    g = eb.g
+    pupil = eb.rig.fp(r["lead"])
+    d = np.linalg.norm(g.V - pupil, axis=1)
+    core, fall = eb.L(r, "follow_core", "0.6 IRISD0"), eb.L(r, "follow_falloff", "1.2 IRISD0")
+    w = float(r.get("lid_follow", 1.0)) * W.smoothstep(1.0 - np.maximum(d - core, 0.0) / max(fall, 1e-9))
+    w = w * (np.sign(g.V[:, 0]) == side)          # this eye's side of the face only
+    idx = np.nonzero(w > 1e-3)[0]
+    if len(idx):
+        ww = w[idx]
+        moves.append(MeshMotion(eb.rig.skin.name, idx, lambda a, ww=ww: ww[:, None] * path(a)[None, :]))
+    return Effect(fap, moves, borders=eb._borders(r, fap))
