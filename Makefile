@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 SOURCES := $(shell find mpeg4fa models facedefs conformance/cases -type f \( -name "*.py" -o -name "*.csv" -o -name "*.toml" -o -name "*.wrl" -o -name "*.gz" -o -name "*.json" -o -name "*.c" -o -name "*.npz" -o -name "*.fap" -o -name "*.bt" -o -name "*.md" -o -name "*.js" -o -name "*.css" \) 2>/dev/null) pyproject.toml setup.py tools/web/package-lock.json
 DEMO_OUT ?= demo_out
 
-.PHONY: install test demo bench model conformance-regen fuzz docs clean
+.PHONY: install test demo bench model gallery conformance-regen fuzz docs clean
 
 install: $(STAMP)
 
@@ -34,6 +34,10 @@ bench: $(STAMP)
 
 model: $(STAMP)
 	$(PY) -m mpeg4fa.authoring.default_model models
+
+# docs/gallery.md and docs/img/gallery/: the real streams of ../shared/realdata on the default face (issue #19)
+gallery: $(STAMP)
+	VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow $(PY) tools/gallery.py
 
 # long fuzz runs (goal: 0 crashes); FUZZ_SECONDS per parser
 FUZZ_SECONDS ?= 300

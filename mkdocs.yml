@@ -20,6 +20,7 @@ nav:
   - Decoder: decoder.md
   - Export: export.md
   - Default model: model.md
+  - Gallery: gallery.md
   - Rendering: render.md
   - Validation: validate.md
   - Speech: speech.md

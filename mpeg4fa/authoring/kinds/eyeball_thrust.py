@@ -17,7 +17,10 @@ def build(eb: EffectBuilder, r: dict[str, Any]) -> Effect:
     (``segments``; a FaceDefTransform translation is linear in the FAP, D4), and the lids and the skin
     round the eye opening follow it (``lid_follow``, default 1: the lids stay draped over the eyeball),
     fading out over ``follow_falloff`` (default 1.2 IRISD0) beyond ``follow_core`` (default 0.6 IRISD0)
-    from the pupil."""
+    from the pupil.  The eye socket's wall (skin within ``socket_core``, default 0.15 IRISD0, of the eyeball's
+    sphere, fading out over ``socket_falloff``, default 0.3 IRISD0) moves with the eyeball, so a sunk eyeball
+    does not pass through it; the whole follow weight is then widened into its fold-free envelope at the
+    check amplitudes (issue #19: FAPU-faithful thrust to +-200 ES without a fold round the eye)."""
     fap = r["fap"]
     side = eye_side(r)
     groups = ("eye_l", "pupil_l") if side > 0 else ("eye_r", "pupil_r")
@@ -36,7 +39,17 @@ def build(eb: EffectBuilder, r: dict[str, Any]) -> Effect:
     d = np.linalg.norm(g.V - pupil, axis=1)
     core, fall = eb.L(r, "follow_core", "0.6 IRISD0"), eb.L(r, "follow_falloff", "1.2 IRISD0")
     w = float(r.get("lid_follow", 1.0)) * W.smoothstep(1.0 - np.maximum(d - core, 0.0) / max(fall, 1e-9))
-    w = w * (np.sign(g.V[:, 0]) == side)          # this eye's side of the face only
+    sclera = max((p for p in parts if p.group == groups[0]), key=lambda p: len(p.vertices))
+    A = np.column_stack([2 * sclera.vertices, np.ones(len(sclera.vertices))])
+    x = np.linalg.lstsq(A, (sclera.vertices ** 2).sum(axis=1), rcond=None)[0]
+    centre, radius = x[:3], float(np.sqrt(x[3] + x[:3] @ x[:3]))
+    ds = np.linalg.norm(g.V - centre, axis=1) - radius
+    sc, sf = eb.L(r, "socket_core", "0.15 IRISD0"), eb.L(r, "socket_falloff", "0.3 IRISD0")
+    w = np.maximum(w, W.smoothstep(1.0 - np.maximum(ds - sc, 0.0) / max(sf, 1e-9)) * g.main)
+    side_ok = np.sign(g.V[:, 0]) == side
+    w = w * side_ok          # this eye's side of the face only
+    disps = [np.broadcast_to(path(a), (g.n, 3)) for a in eb._check_amps(fap)]
+    w = eb._envelope(w, disps, ~g.main | ~side_ok)
     idx = np.nonzero(w > 1e-3)[0]
     if len(idx):
         ww = w[idx]
