@@ -29,7 +29,9 @@ STREAMS = [
     ("joy", "xface/joy.fap", [], "Xface joy", True),
     ("hate", "xface/hate.fap", [], "Xface hate", True),
     ("jag", "vreng/jag.fap", ["--v20-divisor", "20"], "VREng jag (read with --v20-divisor 20, D14): speech", False),
-    ("eyes", "vreng/eyes.fap", ["--v20-divisor", "20"], "VREng eyes (--v20-divisor 20): eyelids", False),
+    # (eyes.fap read as published: its eyelid values, up to 1080, already close the lids at about one IRISD0;
+    # divided by 20 like jag they would move 0.6 mm)
+    ("eyes", "vreng/eyes.fap", [], "VREng eyes (read as published): eyelids", False),
 ]
 SPEECH = ("lipsync", "speech/hello_welcome.json", "mpeg4fa lipsync of the eSpeak NG timings of 'hello, welcome'")
 
