@@ -92,13 +92,18 @@ STRETCH_BOUNDS = (0.3, 2.5)
 RIM = 0.05
 
 
+#: real streams read with a version-2.0 divisor (D14): VREng's jag (its raw head yaw is 0.56 rad, its lips
+#: beyond 1000 units); VREng's eyes.fap is read as published (its lids close at about 1024, as meant)
+REAL_DIVISOR = {"jag.fap": 20.0}
+
+
 def real_maxima(realdata) -> dict[int, float]:
-    """{fap: largest |value|} over the real streams (Xface as published, VREng with v20_divisor 20)."""
+    """{fap: largest |value|} over the real streams (as published; jag with v20_divisor 20)."""
     from mpeg4fa.fap import read_fap
 
     out: dict[int, float] = {}
     for p in sorted(realdata.rglob("*.fap")):
-        s = read_fap(p, v20_divisor=20 if p.parent.name == "vreng" else 1)
+        s = read_fap(p, v20_divisor=REAL_DIVISOR.get(p.name, 1.0))
         v = np.where(np.asarray(s.mask, bool), np.abs(np.asarray(s.values, np.float64)), 0.0)
         for j in np.nonzero(v.max(axis=0) > 0)[0]:
             out[int(j) + 1] = max(out.get(int(j) + 1, 0.0), float(v[:, j].max()))
