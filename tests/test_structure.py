@@ -36,13 +36,9 @@ MAX_LINES = 600
 ALLOWED_EDGES: dict[tuple[str, str], str] = {
     # the "speed" helper removes the import from model to animate (FaceModel immutable, animate owns the cache)
     ("mpeg4fa.model.facemodel", "mpeg4fa.animate"): "speed",
-    # the "fidelity" helper removes the authoring cycle effects <-> jaw <-> lipshare (effects registry)
-    ("mpeg4fa.authoring.jaw", "mpeg4fa.authoring.effects"): "fidelity",
-    ("mpeg4fa.authoring.lipshare", "mpeg4fa.authoring.effects"): "fidelity",
 }
 # modules allowed past MAX_LINES until those branches split them (same helpers); paths relative to mpeg4fa/
 ALLOWED_LONG: dict[str, str] = {
-    "authoring/effects.py": "fidelity",
     "animate/*": "speed",
     "model/facemodel.py": "speed",
 }
