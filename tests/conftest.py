@@ -10,6 +10,12 @@ from pathlib import Path
 import pytest
 
 os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+# the backend calibration (mpeg4fa.animate.calibrate) of this test session goes to a folder of its own, not the
+# user's cache (the CLI tests' subprocesses inherit it)
+if "MPEG4FA_CACHE_DIR" not in os.environ:
+    import tempfile
+
+    os.environ["MPEG4FA_CACHE_DIR"] = tempfile.mkdtemp(prefix="mpeg4fa-test-cache-")
 
 ROOT = Path(__file__).resolve().parents[1]
 REALDATA = ROOT.parent / "shared" / "realdata"

@@ -14,6 +14,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from mpeg4fa import decode, load_model, spec
 from mpeg4fa.animate import kernel
+from mpeg4fa.animate.plan import plan_for
 from mpeg4fa.animate.reference import ell
 from mpeg4fa.errors import UnsupportedError, ValidationError
 from mpeg4fa.fap.stream import FapStream
@@ -109,10 +110,7 @@ def test_threads_and_blocks_give_identical_results(seed, t, n_threads):
     # each output element is computed by the same sequence of float32 operations whatever the thread split
     model = FaceModel.from_scene(synthetic_face(200, faps=(3, 5, 6), region=0.5, seed=seed % 5))
     stream = _stream(np.random.default_rng(seed), t, faps=(3, 5, 6))
-    pl = model._cache.get(("plan", "extrapolate", "fapu", "fapu"))
-    if pl is None:
-        decode(model, FapStream.empty(1), backend="kernel")
-        pl = model._cache[("plan", "extrapolate", "fapu", "fapu")]
+    pl = plan_for(model)
     kd = pl.kernel_data(0)
     cp = pl.coords[0]
     from mpeg4fa.animate.decoder import _defaults, prepare
@@ -136,7 +134,7 @@ def test_threads_and_blocks_give_identical_results(seed, t, n_threads):
 def test_strided_rows_write_only_their_columns():
     model = FaceModel.from_scene(synthetic_face(100, faps=(3,), region=1.0))
     decode(model, FapStream.empty(1), backend="kernel")
-    pl = model._cache[("plan", "extrapolate", "fapu", "fapu")]
+    pl = plan_for(model)
     kd = pl.kernel_data(0)
     big = np.full((20, 3 * 100 + 7), -1.0, np.float32)
     from mpeg4fa.animate.decoder import _defaults, prepare
@@ -225,7 +223,7 @@ def test_streaming_and_plain_stores_give_the_sum_at_any_row_alignment(offset):
     n, t = 1040, 37
     model = FaceModel.from_scene(synthetic_face(n, faps=(3, 19, 31, 48), region=0.4, seed=offset))
     decode(model, FapStream.empty(1), backend="kernel")
-    pl = model._cache[("plan", "extrapolate", "fapu", "fapu")]
+    pl = plan_for(model)
     kd, cp = pl.kernel_data(0), pl.coords[0]
     from mpeg4fa.animate.decoder import _defaults, prepare
 
@@ -237,16 +235,17 @@ def test_streaming_and_plain_stores_give_the_sum_at_any_row_alignment(offset):
         for c in range(3):
             want[:, 3 * idx + c] += w[:, j:j + 1] * d[None, :, c]
     row = 3 * n + 32                                    # a multiple of 16 floats
-    results = []
-    for stream in (True, 1, False):          # any streaming level, 256-bit streaming only, plain stores
-        for n_threads in (1, 2):
-            big = np.full((t, row), -7.0, np.float32)
-            kd.fill(big[:, offset:offset + 3 * n], amp, n_threads, stream=stream)
-            assert (big[:, :offset] == -7).all() and (big[:, offset + 3 * n:] == -7).all()
-            np.testing.assert_allclose(big[:, offset:offset + 3 * n], want, atol=1e-5)
-            results.append(big)
-    for r in results[1:]:
-        np.testing.assert_array_equal(r, results[0])
+    for variant in kernel.variants():        # every variant this CPU runs, forced (issue 20)
+        results = []
+        for stream in (True, False):         # streaming stores where the variant has them, plain stores
+            for n_threads in (1, 2):
+                big = np.full((t, row), -7.0, np.float32)
+                kd.fill(big[:, offset:offset + 3 * n], amp, n_threads, stream=stream, variant=variant)
+                assert (big[:, :offset] == -7).all() and (big[:, offset + 3 * n:] == -7).all()
+                np.testing.assert_allclose(big[:, offset:offset + 3 * n], want, atol=1e-5)
+                results.append(big)
+        for r in results[1:]:
+            np.testing.assert_array_equal(r, results[0])
 
 
 def test_stream_level_names_what_the_cpu_has():
@@ -277,12 +276,12 @@ def test_the_portable_build_without_clones_or_streaming_gives_the_same_numbers(t
     if not src.exists():
         src = Path(__file__).resolve().parents[1] / "mpeg4fa" / "animate" / "_fill.c"
     so = tmp_path / "_fill_portable.so"
-    subprocess.run([cc, "-O2", "-shared", "-fPIC", "-DMPEG4FA_NO_CLONES", "-DMPEG4FA_NO_STREAM", str(src), "-o",
+    subprocess.run([cc, "-O2", "-shared", "-fPIC", "-DMPEG4FA_NO_SIMD_VARIANTS", str(src), "-o",
                     str(so)], check=True, capture_output=True)
     n, t = 1040, 37
     model = FaceModel.from_scene(synthetic_face(n, faps=(3, 19, 31), region=0.4, seed=3))
     decode(model, FapStream.empty(1), backend="kernel")
-    pl = model._cache[("plan", "extrapolate", "fapu", "fapu")]
+    pl = plan_for(model)
     kd = pl.kernel_data(0)
     from mpeg4fa.animate.decoder import _defaults, prepare
 
@@ -291,12 +290,16 @@ def test_the_portable_build_without_clones_or_streaming_gives_the_same_numbers(t
     kd.fill(want, amp, 2)
     lib = ctypes.CDLL(str(so))
     p, i = ctypes.c_void_p, ctypes.c_int64
-    lib.mpeg4fa_fill_amp.argtypes = [p, i, i, p, i, i, p, p, p, p, p, p, p, p, p, p, p, i, i, i, i, i]
+    lib.mpeg4fa_fill_amp.argtypes = [p, i, i, p, i, i, p, p, p, p, p, p, p, p, p, p, p, i, i, i, i, i, i, i]
     lib.mpeg4fa_fill_amp.restype = None
-    for name in ("mpeg4fa_fill_scratch_per_target", "mpeg4fa_fill_stream_level", "mpeg4fa_fill_version"):
-        getattr(lib, name).restype = ctypes.c_int64
+    for name in ("scratch_per_target", "stream_level", "version", "variants", "best_variant", "max_superblock"):
+        getattr(lib, f"mpeg4fa_fill_{name}").restype = ctypes.c_int64
+    for name in ("variant_lanes", "stream_bits"):
+        getattr(lib, f"mpeg4fa_fill_{name}").restype = ctypes.c_int64
+        getattr(lib, f"mpeg4fa_fill_{name}").argtypes = [i]
     assert lib.mpeg4fa_fill_stream_level() == 0 and lib.mpeg4fa_fill_version() == kernel.KERNEL_VERSION
+    assert lib.mpeg4fa_fill_variants() == 1 << 1                # the baseline variant alone
     monkeypatch.setattr(kernel, "_lib", lib)
     got = np.full((t, 3 * n), np.nan, np.float32)
-    kd.fill(got, amp, 2)
+    kd.fill(got, amp, 2, variant="generic")
     np.testing.assert_allclose(got, want, atol=1e-5)

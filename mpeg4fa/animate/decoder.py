@@ -21,10 +21,11 @@ from ..model import tables as _tab
 from ..model.facemodel import FaceModel
 from . import values as _val
 from .animation import AnimatedMesh, Animation, DeformedCoord, TransformTrack
-from .plan import _Plan, _plan
+from .plan import _Plan, _plan, model_cache
 
 DEFAULT_CHUNK = 1024
-#: batch-geometry backends: "auto" = the compiled kernel when it was built, else "numpy" (GEMMs); same results
+#: batch-geometry backends: "auto" = the faster of the compiled kernel and numpy on this machine, as measured
+#: (mpeg4fa.animate.calibrate); "kernel"; "numpy" (GEMMs); same results to float32 rounding
 BACKENDS = ("auto", "kernel", "numpy")
 
 
@@ -204,7 +205,7 @@ def decode_iter(model: FaceModel, stream: FapStream | Iterable[FapStream] | None
         anim = plan.run(amp[start:stop], stream.frame_numbers[start:stop], times[start:stop], stream.fps,
                         chunk_diags, exact=exact, backend=opts["backend"], source=stream.source,
                         record_lines=_lines(stream, start, stop))
-        anim.meta = dict(meta, chunk_start=start)
+        anim.meta = dict(meta, chunk_start=start, **anim.meta)
         yield anim
         first = False
         start = stop
@@ -267,7 +268,7 @@ def _decode_pieces(model: FaceModel, pieces: Iterable[FapStream], chunk: int, ex
             anim = plan.run(amp[a:b], piece.frame_numbers[a:b], times[a:b], piece.fps, diags if a == 0 else [],
                             exact=exact, backend=opts["backend"], source=piece.source,
                             record_lines=_lines(piece, a, b))
-            anim.meta = dict(meta, chunk_start=start + a)
+            anim.meta = dict(meta, chunk_start=start + a, **anim.meta)
             yield anim
         start += t
         first = False
@@ -382,10 +383,11 @@ def deform_frame(model: FaceModel, fap_values: Any, *, beyond: str = "extrapolat
     interactive use, the validator); ranges are the stream readers' business.
     """
     key = ("opts", beyond, table_units, transform_units, highlevel_amplitude)
-    if key not in model._cache:
+    cache = model_cache(model)
+    if key not in cache:
         _defaults(beyond=beyond, table_units=table_units, transform_units=transform_units,
                   highlevel_amplitude=highlevel_amplitude)
-        model._cache[key] = True
+        cache[key] = True
     plan = _plan(model, beyond, table_units, transform_units)
     amp = _frame_amplitudes(fap_values, highlevel_amplitude)
     if plan.missing:

@@ -6,7 +6,11 @@ then, nothing at run time); otherwise, or with ``backend="numpy"``, the float32 
 Transform chains folded into p and D) and agree to float32 rounding (tests/test_decode_kernel.py).
 
 The kernel takes 16 frames as SIMD lanes and, per vertex, accumulates the (target, displacement) pairs that
-move it — the tables' non-zeros, no dense basis — writing each output element once.
+move it — the tables' non-zeros, no dense basis — writing each output element once.  It holds one variant per
+instruction set (:data:`VARIANTS`: AVX-512, AVX2, the compiler's baseline), chosen at run time by the CPU's
+features (:func:`variants`, :func:`best_variant`) or forced (``KernelData.fill(variant=...)``,
+``MPEG4FA_KERNEL_VARIANT``); its tile sizes come from the caches read at run time (:func:`cache_sizes`,
+:func:`tile_sizes`).  Which backend ``"auto"`` runs is measured, not assumed: :mod:`mpeg4fa.animate.calibrate`.
 """
 
 from __future__ import annotations
@@ -22,8 +26,11 @@ import numpy as np
 from .._data import built_libraries
 
 #: must equal MPEG4FA_FILL_VERSION in _fill.c (a stale build is not used)
-KERNEL_VERSION = 8
+KERNEL_VERSION = 9
 LANES = 16
+#: kernel variants by number (the flags bits 1-2 of mpeg4fa_fill_amp): 1 the compiler's baseline vectors,
+#: 2 AVX2 + FMA (8 lanes, 256-bit streaming stores), 3 AVX-512F (16 lanes, 512-bit streaming stores)
+VARIANTS = {"generic": 1, "avx2": 2, "avx512": 3}
 
 _lib: Any = None
 _lib_error: str | None = None
@@ -68,10 +75,13 @@ def load() -> Any:
             _lib_error = f"{path}: {e}"
             continue
         p, i = ctypes.c_void_p, ctypes.c_int64
-        lib.mpeg4fa_fill_amp.argtypes = [p, i, i, p, i, i, p, p, p, p, p, p, p, p, p, p, p, i, i, i, i, i]
+        lib.mpeg4fa_fill_amp.argtypes = [p, i, i, p, i, i, p, p, p, p, p, p, p, p, p, p, p, i, i, i, i, i, i, i]
         lib.mpeg4fa_fill_amp.restype = None
-        lib.mpeg4fa_fill_scratch_per_target.restype = ctypes.c_int64
-        lib.mpeg4fa_fill_stream_level.restype = ctypes.c_int64
+        for name in ("scratch_per_target", "stream_level", "variants", "best_variant", "max_superblock"):
+            getattr(lib, f"mpeg4fa_fill_{name}").restype = ctypes.c_int64
+        for name in ("variant_lanes", "stream_bits"):
+            getattr(lib, f"mpeg4fa_fill_{name}").restype = ctypes.c_int64
+            getattr(lib, f"mpeg4fa_fill_{name}").argtypes = [i]
         _lib, _lib_error = lib, None
         return lib
     return None
@@ -86,26 +96,137 @@ def unavailable_reason() -> str | None:
     return _lib_error
 
 
-def resolve(backend: str) -> str:
-    """The batch backend that runs for ``backend``: "kernel" or "numpy" ("auto" = the kernel when it was built);
-    "kernel" without a built kernel is an UnsupportedError."""
+def resolve(backend: str, n_frames: int | None = None) -> str:
+    """The batch backend that runs for ``backend``: "kernel" or "numpy"; "auto" = the faster of the two on this
+    machine as measured (:func:`mpeg4fa.animate.calibrate.choice`: the first "auto" decode of at least
+    ``calibrate.MIN_FRAMES`` frames measures and caches it); "kernel" without a built kernel is an
+    UnsupportedError."""
     if backend == "numpy":
         return "numpy"
-    if available():
-        return "kernel"
     if backend == "kernel":
+        if available():
+            return "kernel"
         from ..errors import UnsupportedError
 
         raise UnsupportedError(f"backend='kernel': {unavailable_reason()}; use backend='numpy'")
-    return "numpy"
+    if not available():
+        return "numpy"
+    from . import calibrate
+
+    return str(calibrate.choice(n_frames)["backend"])
+
+
+def preferred() -> tuple[str | None, bool]:
+    """(variant, streaming stores) the kernel runs with by default: the calibration's when one was measured
+    (:func:`mpeg4fa.animate.calibrate.cached`), else the widest variant without streaming stores;
+    ``MPEG4FA_KERNEL_VARIANT`` overrides the variant."""
+    from . import calibrate
+
+    got = calibrate.cached()
+    env = os.environ.get("MPEG4FA_KERNEL_VARIANT")
+    if got is not None and got.get("backend") == "kernel" and env is None:
+        return got.get("variant"), bool(got.get("stream"))
+    return best_variant(), False
+
+
+def stream_bits(variant: str) -> int:
+    """Width in bits of the streaming stores of ``variant`` (0: it has plain stores only)."""
+    lib = load()
+    return int(lib.mpeg4fa_fill_stream_bits(VARIANTS[variant])) if lib is not None else 0
 
 
 def stream_level() -> int:
-    """Streaming (non-temporal) stores the kernel uses on this CPU: 2 (512-bit), 1 (256-bit) or 0 (plain
-    stores; also without the kernel).  They apply where the output rows are a multiple of 64 bytes apart,
-    i.e. meshes whose vertex count is a multiple of 16."""
+    """Streaming (non-temporal) stores the best variant has on this CPU: 2 (512-bit), 1 (256-bit) or 0 (plain
+    stores; also without the kernel).  They apply where the output rows are a multiple of the vector width
+    apart (meshes whose vertex count is a multiple of 16 or 8)."""
     lib = load()
     return int(lib.mpeg4fa_fill_stream_level()) if lib is not None else 0
+
+
+def variants() -> list[str]:
+    """The kernel variants this build runs on this CPU (names of :data:`VARIANTS`, narrowest first; [] without
+    the kernel)."""
+    lib = load()
+    if lib is None:
+        return []
+    mask = int(lib.mpeg4fa_fill_variants())
+    return [name for name, v in VARIANTS.items() if mask >> v & 1]
+
+
+def best_variant() -> str | None:
+    """The widest variant this CPU runs (what ``variant=None`` uses unless ``MPEG4FA_KERNEL_VARIANT`` names
+    another one it runs); None without the kernel."""
+    have = variants()
+    env = os.environ.get("MPEG4FA_KERNEL_VARIANT")
+    if env in have:
+        return env
+    return have[-1] if have else None
+
+
+def _variant_number(variant: str | None) -> int:
+    if variant is None:
+        variant = best_variant()
+    if variant not in VARIANTS:
+        raise ValueError(f"unknown kernel variant {variant!r} (one of {', '.join(VARIANTS)})")
+    if variant not in variants():
+        from ..errors import UnsupportedError
+
+        raise UnsupportedError(f"kernel variant {variant!r} does not run on this CPU (it runs: "
+                               f"{', '.join(variants()) or 'none'})")
+    return VARIANTS[variant]
+
+
+def _sysfs_caches() -> dict[str, int]:
+    """Per-core data cache sizes in bytes from /sys (Linux): {"L1d": .., "L2": .., "L3": ..} as found."""
+    out: dict[str, int] = {}
+    base = Path("/sys/devices/system/cpu/cpu0/cache")
+    try:
+        for d in sorted(base.glob("index*")):
+            kind = (d / "type").read_text().strip()
+            if kind not in ("Data", "Unified"):
+                continue
+            level = (d / "level").read_text().strip()
+            size = (d / "size").read_text().strip().upper()
+            mult = 1024 if size.endswith("K") else 1024 ** 2 if size.endswith("M") else 1
+            out["L1d" if level == "1" else f"L{level}"] = int(size.rstrip("KMB")) * mult
+    except (OSError, ValueError):
+        pass
+    return out
+
+
+_caches: dict[str, int] | None = None
+
+
+def cache_sizes() -> dict[str, int]:
+    """The CPU's data caches as the kernel sizes its tiles by: {"L1d", "L2", "L3"} in bytes, read at run time
+    (/sys on Linux, else ``os.sysconf``; 32 KiB / 512 KiB / 8 MiB where neither says)."""
+    global _caches
+    if _caches is None:
+        found = _sysfs_caches()
+        for key, name in (("L1d", "SC_LEVEL1_DCACHE_SIZE"), ("L2", "SC_LEVEL2_CACHE_SIZE"),
+                          ("L3", "SC_LEVEL3_CACHE_SIZE")):
+            if key not in found:
+                try:
+                    v = os.sysconf(name)
+                    if v > 0:
+                        found[key] = int(v)
+                except (ValueError, OSError, AttributeError):
+                    pass
+        _caches = {"L1d": found.get("L1d", 32 * 1024), "L2": found.get("L2", 512 * 1024),
+                   "L3": found.get("L3", 8 * 1024 ** 2)}
+    return dict(_caches)
+
+
+def tile_sizes(n_targets: int, pairs_per_vertex: float, caches: dict[str, int] | None = None) -> tuple[int, int]:
+    """(vertices per tile, blocks per super-block) for a mesh: the weights of a super-block (n_targets × 64 B per
+    16-frame block) take a quarter of the per-core L2, a tile's (target, displacement) pairs (16 B each) half of
+    it; the tile a multiple of 16 vertices (64..16384), the super-block 1..64 blocks."""
+    c = caches or cache_sizes()
+    l2 = max(64 * 1024, int(c["L2"]))
+    sb = int(np.clip((l2 // 4) // max(1, n_targets * 64), 1, 64))
+    vc = int((l2 // 2) / max(1.0, pairs_per_vertex * 16.0))
+    vc = int(np.clip(vc // 16 * 16, 64, 16384))
+    return vc, sb
 
 
 def threads() -> int:
@@ -157,6 +278,10 @@ class KernelData:
             counts = np.zeros(n, np.int64)
         self.vptr = np.zeros(n + 1, np.int64)
         np.cumsum(counts, out=self.vptr[1:])
+        #: (vertices per tile, blocks per super-block) from the caches (:func:`tile_sizes`)
+        self.tiles = tile_sizes(self.n_targets, self.vt.shape[0] / max(1, n))
+        for a in (self.neutral, self.vptr, self.vt, self.vd):
+            a.flags.writeable = False
 
     def _check_out(self, flat: np.ndarray) -> None:
         t = flat.shape[0]
@@ -177,12 +302,14 @@ class KernelData:
         list(_pool.map(lambda k: call(k, int(bounds[k]), int(bounds[k + 1])), range(n_th)))
 
     def fill(self, flat: np.ndarray, amp: np.ndarray, n_threads: int | None = None, *,
-             stream: bool | int = True) -> None:
+             stream: bool | None = None, variant: str | None = None, tiles: tuple[int, int] | None = None) -> None:
         """flat (T, 3N) float32 (rows may be strided, columns contiguous) ← neutral + Σ_j w_j·D_j for every
         frame, the weights w_j = s_f·ℓ_j(P_t) computed per 16-frame block in the worker threads from the
-        channel amplitudes amp (T, N_CHANNELS + 1) (D3, D5; float32 arithmetic).  ``stream=False`` forbids
-        the streaming stores, ``stream=1`` allows only the 256-bit ones (the result is the same; tests
-        compare them)."""
+        channel amplitudes amp (T, N_CHANNELS + 1) (D3, D5; float32 arithmetic).  ``stream``: streaming stores
+        allowed (the result is the same bit for bit; tests compare them); ``variant``: one of :func:`variants`
+        (variants may differ in the last float32 bit: their summation orders differ); both default to
+        :func:`preferred` (the calibration's choice).  ``tiles``: (vertices per tile, blocks per super-block),
+        default :attr:`tiles`."""
         lib = load()
         if lib is None:
             raise RuntimeError(unavailable_reason())
@@ -196,7 +323,14 @@ class KernelData:
         amp_t = np.zeros((self.channels.shape[0], nb * LANES), np.float32)
         amp_t[:, :t] = amp[:, self.channels].T
         n_th = max(1, min(n_threads or threads(), nb))
-        scratch = np.empty((n_th, self.n_targets * int(lib.mpeg4fa_fill_scratch_per_target())), np.float32)
+        if variant is None or stream is None:
+            pv, ps = preferred()
+            variant = pv if variant is None else variant
+            stream = ps if stream is None else stream
+        vnum = _variant_number(variant)
+        vc, sb = tiles or self.tiles
+        sb = int(min(max(1, sb), int(lib.mpeg4fa_fill_max_superblock())))
+        scratch = np.empty((n_th, self.n_targets * sb * int(lib.mpeg4fa_fill_scratch_per_target())), np.float32)
         ldo = flat.strides[0] // 4 if t > 1 else 3 * self.n_vertices
         ptr = ctypes.c_void_p
         wp = self.wp
@@ -206,7 +340,7 @@ class KernelData:
         post = (ptr(self.neutral.ctypes.data), ptr(self.vptr.ctypes.data), ptr(self.vt.ctypes.data),
                 ptr(self.vd.ctypes.data))
         out_p = ptr(flat.ctypes.data)
-        flags = 0 if stream is False else 1 if stream is True else 1 | (int(stream) & 3) << 1
+        flags = (1 if stream else 0) | vnum << 1
         self._run(nb, n_th, lambda k, b0, b1: lib.mpeg4fa_fill_amp(out_p, ldo, t, *pre, ptr(scratch[k].ctypes.data),
                                                                     *post, 0, self.n_vertices, b0, b1,
-                                                                    flags))
+                                                                    flags, int(vc), sb))

@@ -9,6 +9,8 @@ uses only the targets that touch it; static Transform chains are folded into B (
 
 from __future__ import annotations
 
+import threading
+import weakref
 from typing import Any
 
 import numpy as np
@@ -92,7 +94,8 @@ class _Plan:
     """Everything that depends on the model and the decode options but not on the frames."""
 
     def __init__(self, model: FaceModel, beyond: str, table_units: str, transform_units: str) -> None:
-        self.model = model
+        # weakly: the plan cache (:func:`plan_for`) is keyed weakly by the model, so a plan must not keep it alive
+        self._model = weakref.ref(model)
         #: FAP → the D1 error for FAPs whose tables need an unavailable FAPU (raised when the FAP is used)
         self.missing: dict[int, Any] = {}
         self.coords = [_CoordPlan(model, c, beyond, table_units, self.missing) for c in range(len(model.coords))]
@@ -124,6 +127,13 @@ class _Plan:
         self._neutral_affine: list[tuple[np.ndarray, np.ndarray]] | None = None
         self._static_affine = [None if d["animated"] else model.instance_affine(m)
                                for m, d in zip(model.meshes, self.inst)]
+
+    @property
+    def model(self) -> FaceModel:
+        m = self._model()
+        if m is None:                                         # pragma: no cover - the plan outlived its model
+            raise ReferenceError("the plan's FaceModel no longer exists")
+        return m
 
     def deform(self, amp: np.ndarray) -> list[np.ndarray]:
         """One frame: amp (1, N_CHANNELS + 1) → per mesh instance (N, 3) float32 Face-frame points (quiet:
@@ -244,23 +254,7 @@ class _Plan:
         return d["kernel"]
 
     def _fill_points(self, flat: np.ndarray, w32: np.ndarray, blocks) -> None:
-        """flat (T, 3N) float32 output ← [W 1] @ [B; neutral], block by block, SUB_CHUNK frames at a time.
-
-        The neutral points are the last row of each block (weight column of ones), so each output element is
-        written once, by the GEMM itself."""
-        t = flat.shape[0]
-        w_ext = np.empty((min(t, SUB_CHUNK), w32.shape[1] + 1), np.float32)
-        for s0 in range(0, t, SUB_CHUNK):
-            s1 = min(t, s0 + SUB_CHUNK)
-            w = w_ext[: s1 - s0]
-            w[:, :-1] = w32[s0:s1]
-            w[:, -1] = 1.0
-            for a, e, tj, dense in blocks:
-                view = flat[s0:s1, a:e]
-                if tj.shape[0] == 1:
-                    view[...] = dense[0]
-                else:
-                    np.matmul(w[:, tj], dense, out=view)
+        fill_points(flat, w32, blocks)
 
     def check_output(self, t: int, exact: bool) -> None:
         """Refuse (LimitError, before allocating) a chunk of ``t`` frames whose points (T × N × 12 bytes per
@@ -294,7 +288,7 @@ class _Plan:
              diags: list[Diagnostic], exact: bool, backend: str) -> Animation:
         from . import kernel as _kernel
 
-        use_kernel = _kernel.resolve(backend) == "kernel"
+        use_kernel = _kernel.resolve(backend, amp.shape[0]) == "kernel"
         model = self.model
         t = amp.shape[0]
         fields = self.transform_fields(amp, frame_numbers, diags)
@@ -350,9 +344,34 @@ class _Plan:
                                  scale=f[2], animated=self.animated[k])
                   for k, (tr, f) in enumerate(zip(model.transforms, fields))]
         fp = model.feature_points.copy() if model.fp_present.any() else None
+        ran = {"backend": "kernel" if use_kernel else "numpy"}
+        if use_kernel:
+            ran["kernel_variant"], stream = _kernel.preferred()
+            ran["kernel_streaming"] = bool(stream)
         return Animation(frame_numbers=np.asarray(frame_numbers, np.int64), times=np.asarray(times, np.float64),
                          fps=float(fps), meshes=meshes, coords=coords, transforms=tracks, warnings=diags,
-                         feature_points=fp)
+                         feature_points=fp, meta=ran)
+
+
+def fill_points(flat: np.ndarray, w32: np.ndarray, blocks) -> None:
+    """flat (T, 3N) float32 output ← [W 1] @ [B; neutral] for weights w32 (T, n_t) float32, block by block
+    (:func:`_blocks`), SUB_CHUNK frames at a time (the numpy backend).
+
+    The neutral points are the last row of each block (weight column of ones), so each output element is
+    written once, by the GEMM itself."""
+    t = flat.shape[0]
+    w_ext = np.empty((min(t, SUB_CHUNK), w32.shape[1] + 1), np.float32)
+    for s0 in range(0, t, SUB_CHUNK):
+        s1 = min(t, s0 + SUB_CHUNK)
+        w = w_ext[: s1 - s0]
+        w[:, :-1] = w32[s0:s1]
+        w[:, -1] = 1.0
+        for a, e, tj, dense in blocks:
+            view = flat[s0:s1, a:e]
+            if tj.shape[0] == 1:
+                view[...] = dense[0]
+            else:
+                np.matmul(w[:, tj], dense, out=view)
 
 
 def _lazy_lengths(cp: _CoordPlan, amp: np.ndarray, t: int):
@@ -556,9 +575,30 @@ class _DeformCoord:
         local += (self.csr() @ wfull).reshape(-1, 3)
 
 
-def _plan(model: FaceModel, beyond: str, table_units: str, transform_units: str) -> _Plan:
+#: the decoder's plans, per model (weakly: a model's plans go with it) and per option key; a FaceModel is
+#: immutable once built (issue 17), so a plan never goes stale
+_PLANS: weakref.WeakKeyDictionary[FaceModel, dict[tuple, Any]] = weakref.WeakKeyDictionary()
+_PLANS_LOCK = threading.Lock()
+
+
+def model_cache(model: FaceModel) -> dict[tuple, Any]:
+    """The animate package's cache for ``model`` (plans, checked option sets), dropped with the model."""
+    with _PLANS_LOCK:
+        got = _PLANS.get(model)
+        if got is None:
+            got = _PLANS[model] = {}
+        return got
+
+
+def plan_for(model: FaceModel, beyond: str = "extrapolate", table_units: str = "fapu",
+             transform_units: str = "fapu") -> _Plan:
+    """The compiled plan of ``model`` for these unit/beyond options (built on first use, then cached)."""
+    cache = model_cache(model)
     key = ("plan", beyond, table_units, transform_units)
-    p = model._cache.get(key)
+    p = cache.get(key)
     if p is None:
-        p = model._cache[key] = _Plan(model, beyond, table_units, transform_units)
+        p = cache[key] = _Plan(model, beyond, table_units, transform_units)
     return p
+
+
+_plan = plan_for

@@ -37,6 +37,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "retarget": ("mpeg4fa.cli.retarget_cmd", "retarget", "FAP streams <-> ARKit, Oculus visemes, Rhubarb cues."),
     "web": ("mpeg4fa.cli.web_cmd", "web", "A web page that plays a FAP stream on the face with its sound."),
     "batch": ("mpeg4fa.cli.batch_cmd", "batch", "Run decode/render/quality/convert/validate/retarget over a corpus."),
+    "bench": ("mpeg4fa.cli.bench_cmd", "bench", "Which decode backend runs on this machine, and why (measured)."),
 }
 
 

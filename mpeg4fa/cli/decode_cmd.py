@@ -76,7 +76,8 @@ def _token_columns(diags, stream_path) -> None:
               help="Frames decoded per chunk (memory does not grow with the stream).")
 @click.option("--no-exact", is_flag=True, help="Skip the morph-target form (npz only needs baked points).")
 @click.option("--backend", type=click.Choice(["auto", "kernel", "numpy"]), default="auto", show_default=True,
-              help="Batch geometry: the compiled kernel (auto: when built) or numpy GEMMs; same results.")
+              help="Batch geometry: the compiled kernel or numpy GEMMs (auto: the faster here, measured once "
+                   "per machine: mpeg4fa bench --quick); same results.")
 @click.option("--rig", type=click.Choice(["arkit"]), default=None,
               help="glb: exactly the rig's named morph targets (52 ARKit shapes baked from the tables) and their "
                    "weight animation (docs/rigs.md).")
@@ -113,6 +114,7 @@ def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, trans
                 highlevel_amplitude=highlevel_amplitude, mirror=_mirror(mirror), range_check=range_check,
                 strict_bifs=strict_bifs, backend=backend)
     diags = []
+    ran: dict = {}          # what the decoder ran (issue 20): backend, kernel variant, streaming stores
     streaming = (stream is not None and fmt_entry.name == "npz" and unmasked != "interpolate"
                  and mirror == "off")
     fap_stream = None
@@ -137,6 +139,7 @@ def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, trans
         def chunks():
             for piece in decode_iter(model, source, chunk=chunk, exact=not no_exact, **opts):
                 diags.extend(piece.warnings)
+                ran.update({k: v for k, v in piece.meta.items() if k.startswith(("backend", "kernel_"))})
                 yield piece
 
         files = write(progress(chunks(), n_chunks, "decode", enabled=show_progress), output,
@@ -146,6 +149,7 @@ def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, trans
     else:
         anim = decode_all(model, fap_stream, **opts)
         diags.extend(anim.warnings)
+        ran.update({k: v for k, v in anim.meta.items() if k.startswith(("backend", "kernel_"))})
         summary = export_animation(anim, Path(output), format_=fmt_entry.name, bake=bake, max_targets=max_targets,
                                    usd_skel=usd_skel, audio=audio, meters_per_unit=meters_per_unit,
                                    show_progress=show_progress, diagnostics=diags)
@@ -157,9 +161,7 @@ def decode(stream, model_path, output, fmt, unmasked, beyond, table_units, trans
             if text not in seen:
                 seen.add(text)
                 click.echo(text, err=True)
-    from ..animate import kernel as _kernel
-
-    summary["backend"] = _kernel.resolve(backend)
+    summary.update(ran or {"backend": backend})
     if as_json:
         echo_json({**summary, "frames": None if fap_stream is None and stream is not None else
                    (fap_stream.n_frames if fap_stream is not None else 1),

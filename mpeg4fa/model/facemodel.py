@@ -20,7 +20,7 @@ from .. import spec
 from ..errors import Diagnostic, LimitError, ValidationError
 from ..limits import POINT_BYTES, TARGET_BYTES, Limits, default_limits
 from ..scene.nodes import Node, Scene
-from . import _budget
+from . import _budget, _frozen
 from . import fapu as _fapu
 from . import tables as _tab
 from ._geometry import axis_angle_to_quat, compose, trs_affine
@@ -255,7 +255,13 @@ class FaceModel:
     fap_node: Node | None = None
     scene: Scene | None = None
     options: dict[str, Any] = field(default_factory=dict)
+    #: the model's own memo of derived geometry (chain affines); the decoder's plans live in mpeg4fa.animate.plan
     _cache: dict[Any, Any] = field(default_factory=dict, repr=False)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if self.__dict__.get(_frozen.FLAG):       # built: immutable (issue 17; mpeg4fa/model/_frozen.py)
+            _frozen.refuse(self, name)
+        object.__setattr__(self, name, value)
 
     # ------------------------------------------------------------------ building
     @classmethod
@@ -312,6 +318,7 @@ class FaceModel:
             model._compile_tables(list(fdp.fields.get("faceDefTables", [])), displacement_order)
         else:
             model.skipped.append("the Face has no FDP: nothing to decode")
+        _frozen.freeze(model)
         return model
 
     def _walk_graph(self, roots: list[Node]) -> None:
@@ -430,7 +437,7 @@ class FaceModel:
         src = self.source
         ifs_coord = {id(m.node): m.coord for m in self.meshes}
         transform_nodes = {id(t.node) for t in self.transforms}
-        self.targets = [_tab.CoordTargets() for _ in self.coords]
+        builders = [_tab.CoordTargetsBuilder() for _ in self.coords]
         self._target_bytes = 0               # estimated memory of the morph targets (issue #29)
         _budget.check_targets(tables, self.options["limits"], src)
         entry_id = 0
@@ -455,31 +462,21 @@ class FaceModel:
                 if not channels or ci.shape[0] == 0:
                     entry_id += 1
                     continue
-                ct = self.targets[c]
+                ct = builders[c]
                 n_int = b.shape[0] - 1
                 self._target_bytes += n_int * (TARGET_BYTES + 24 * ci.shape[0])
                 if self._target_bytes > self.options["limits"].memory_budget:
                     pos = fdm.where("intervalBorders")
                     raise LimitError(
-                        f"{label}: the morph targets of the tables so far ({sum(len(t.lo) for t in self.targets)}"
+                        f"{label}: the morph targets of the tables so far ({sum(len(t.lo) for t in builders)}"
                         f" + {n_int} intervals) need about {self._target_bytes} bytes, more than the memory budget"
                         f" of {self.options['limits'].memory_budget} bytes (Limits.memory_budget, "
                         f"MPEG4FA_MEMORY_BUDGET)", source=pos.source if pos else src,
                         line=pos.line if pos else None, col=pos.col if pos else None)
+                ch = (channels[0], channels[1] if len(channels) > 1 else -1)
                 for j in range(n_int):
-                    ct.table.append(info.index)
-                    ct.entry.append(entry_id)
-                    ct.interval.append(j)
-                    ct.fap_id.append(fap_id)
-                    ct.select.append(info.select)
-                    ct.lo.append(float(b[j]))
-                    ct.hi.append(float(b[j + 1]))
-                    ct.first.append(j == 0)
-                    ct.last.append(j == n_int - 1)
-                    ct.channels.append((channels[0], channels[1] if len(channels) > 1 else -1))
-                    ct.indices.append(ci)
-                    ct.disp.append(dk[:, j, :])
-                    ct.names.append(f"{label}_m{mi}_i{j}")
+                    ct.add(info.index, entry_id, j, fap_id, info.select, float(b[j]), float(b[j + 1]), j == 0,
+                           j == n_int - 1, ch, ci, dk[:, j, :], f"{label}_m{mi}_i{j}")
                 entry_id += 1
             for ei, fdt in enumerate(tnode.fields.get("faceDefTransform", [])):
                 target = fdt.fields.get("faceSceneGraphNode")
@@ -495,8 +492,7 @@ class FaceModel:
                 for slot, ch in enumerate(channels):
                     self.ops.append(_tab.TransformOp(target, info.index, ei, fap_id, info.select, slot, ch, kind,
                                                      axis, angle, vec))
-        for ct in self.targets:
-            ct.freeze()
+        self.targets = [b.build() for b in builders]
         self.ops.sort(key=lambda op: op.order_key)
         self._duplicate_warnings()
 
@@ -581,9 +577,11 @@ class FaceModel:
         those of :func:`mpeg4fa.decode` that apply to one frame (beyond, table_units, transform_units,
         highlevel_amplitude).
         """
-        from ..animate.decoder import deform_frame
+        import importlib
 
-        return deform_frame(self, fap_values, **options)
+        # the decoder lives in mpeg4fa.animate, which depends on this package (never the other way round): the
+        # convenience looks it up when called (mpeg4fa.animate.deform_frame is the same function)
+        return importlib.import_module("mpeg4fa.animate.decoder").deform_frame(self, fap_values, **options)
 
     def __repr__(self) -> str:
         return (f"<FaceModel {self.name}: {len(self.meshes)} meshes, {len(self.transforms)} transforms, "

@@ -81,15 +81,45 @@ class TableInfo:
         return bool(self.channels)
 
 
-@dataclass(eq=False)
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, eq=False)
 class CoordTargets:
-    """The morph targets of one Coordinate (D3): per target (n_t,) arrays and per-target sparse data.
+    """The morph targets of one Coordinate (D3), compiled and read-only: per target (n_t,) arrays and per-target
+    sparse data (built by :class:`CoordTargetsBuilder`).
 
     table/entry/interval/fap_id/select: (n_t,) int64; lo/hi: (n_t,) float64 the finite borders I_j, I_{j+1};
     first/last: (n_t,) bool whether j is the outer interval (extrapolated under ``beyond="extrapolate"``);
-    indices[t]: (K,) int64 vertex indices; disp[t]: (K, 3) float64 raw D[k][j] (not scaled by s_f).
-    channels: (n_t, 2) int64 the channels that drive each target (second −1 for low-level tables).
+    channels: (n_t, 2) int64 the channels that drive each target (second −1 for low-level tables);
+    indices[t]: (K,) int64 vertex indices; disp[t]: (K, 3) float64 raw D[k][j] (not scaled by s_f); names[t]:
+    the target's name.  Every array is read-only; indices/disp/names are tuples.
     """
+
+    table: np.ndarray
+    entry: np.ndarray
+    interval: np.ndarray
+    fap_id: np.ndarray
+    select: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    first: np.ndarray
+    last: np.ndarray
+    channels: np.ndarray
+    indices: tuple[np.ndarray, ...]
+    disp: tuple[np.ndarray, ...]
+    names: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return len(self.table)
+
+
+@dataclass(eq=False)
+class CoordTargetsBuilder:
+    """The per-target lists one Coordinate's targets are collected in while the tables compile; :meth:`build`
+    makes the read-only :class:`CoordTargets`."""
 
     table: list[int] = field(default_factory=list)
     entry: list[int] = field(default_factory=list)
@@ -108,18 +138,25 @@ class CoordTargets:
     def __len__(self) -> int:
         return len(self.table)
 
-    def freeze(self) -> None:
-        """Turn the per-target lists into arrays (called once after compilation)."""
-        self.table = np.asarray(self.table, np.int64)
-        self.entry = np.asarray(self.entry, np.int64)
-        self.interval = np.asarray(self.interval, np.int64)
-        self.fap_id = np.asarray(self.fap_id, np.int64)
-        self.select = np.asarray(self.select, np.int64)
-        self.lo = np.asarray(self.lo, np.float64)
-        self.hi = np.asarray(self.hi, np.float64)
-        self.first = np.asarray(self.first, bool)
-        self.last = np.asarray(self.last, bool)
-        self.channels = np.asarray(self.channels, np.int64).reshape(-1, 2)
+    def add(self, table: int, entry: int, interval: int, fap_id: int, select: int, lo: float, hi: float,
+            first: bool, last: bool, channels: tuple[int, int], indices: np.ndarray, disp: np.ndarray,
+            name: str) -> None:
+        """One target: interval ``interval`` of FaceDefMesh entry ``entry`` of table ``table``."""
+        for key, value in (("table", table), ("entry", entry), ("interval", interval), ("fap_id", fap_id),
+                           ("select", select), ("lo", lo), ("hi", hi), ("first", first), ("last", last),
+                           ("channels", channels), ("indices", indices), ("disp", disp), ("names", name)):
+            getattr(self, key).append(value)
+
+    def build(self) -> CoordTargets:
+        ints = {k: _readonly(np.asarray(getattr(self, k), np.int64))
+                for k in ("table", "entry", "interval", "fap_id", "select")}
+        idx = tuple(_readonly(np.asarray(i, np.int64)) for i in self.indices)
+        disp = tuple(_readonly(np.ascontiguousarray(d, np.float64)) for d in self.disp)
+        return CoordTargets(**ints, lo=_readonly(np.asarray(self.lo, np.float64)),
+                            hi=_readonly(np.asarray(self.hi, np.float64)),
+                            first=_readonly(np.asarray(self.first, bool)), last=_readonly(np.asarray(self.last, bool)),
+                            channels=_readonly(np.asarray(self.channels, np.int64).reshape(-1, 2)),
+                            indices=idx, disp=disp, names=tuple(self.names))
 
 
 @dataclass(eq=False)
