@@ -151,6 +151,53 @@ int64_t mpeg4fa_fill_stream_level(void)
     return b == 512 ? 2 : b == 256 ? 1 : 0;
 }
 
+/* one frame (FaceModel.deform, mpeg4fa/animate/single.py): out[3v + c] = neutral[3v + c] + sum over the targets j
+ * with w[j] != 0 of w[j] * d[k][c] for the pairs k of target j (off[j] .. off[j + 1]) that move vertex idx[k];
+ * the sums in double (acc: caller's scratch of n3 doubles), met with the neutral point once.  Target-major: only
+ * the targets whose weight is non-zero in this frame cost anything.  Returns 1 if an output is not finite. */
+int64_t mpeg4fa_deform_frame(float *out, const float *neutral, int64_t n3, double *acc, int64_t n_targets,
+                             const double *w, const int64_t *off, const int32_t *idx, const float *d)
+{
+    memset(acc, 0, (size_t)n3 * sizeof(double));
+    for (int64_t j = 0; j < n_targets; j++) {
+        const double wj = w[j];
+        if (wj == 0.0)
+            continue;
+        for (int64_t k = off[j]; k < off[j + 1]; k++) {
+            double *p = acc + 3 * (int64_t)idx[k];
+            const float *dk = d + 3 * k;
+            p[0] += wj * dk[0];
+            p[1] += wj * dk[1];
+            p[2] += wj * dk[2];
+        }
+    }
+    int64_t bad = 0;
+    for (int64_t i = 0; i < n3; i++) {
+        const float x = (float)((double)neutral[i] + acc[i]);
+        out[i] = x;
+        bad |= !(x - x == 0.0f);
+    }
+    return bad;
+}
+
+/* one frame's Transform chain on a mesh instance: out[v] = L in[v] + o for n points (L row-major in m[0..8], o in
+ * m[9..11], double arithmetic); out may be in.  Returns 1 if an output is not finite. */
+int64_t mpeg4fa_affine_points(float *out, const float *in, int64_t n, const double *m)
+{
+    int64_t bad = 0;
+    for (int64_t v = 0; v < n; v++) {
+        const double x = in[3 * v], y = in[3 * v + 1], z = in[3 * v + 2];
+        const float a = (float)(m[0] * x + m[1] * y + m[2] * z + m[9]);
+        const float b = (float)(m[3] * x + m[4] * y + m[5] * z + m[10]);
+        const float c = (float)(m[6] * x + m[7] * y + m[8] * z + m[11]);
+        out[3 * v] = a;
+        out[3 * v + 1] = b;
+        out[3 * v + 2] = c;
+        bad |= !(a - a == 0.0f) | !(b - b == 0.0f) | !(c - c == 0.0f);
+    }
+    return bad;
+}
+
 /* out rows [16 b0, min(16 b1, n_frames)) for vertices [v0, v1), weights from the channel amplitudes: ampT
  * [n_channels][ldamp] float32 (frames zero-padded to a multiple of 16), lo/hi may be -inf/+inf
  * (beyond="extrapolate").  wtmp: caller-provided scratch of n_targets * 16 * sb floats (one per thread).

@@ -82,6 +82,10 @@ def load() -> Any:
         for name in ("variant_lanes", "stream_bits"):
             getattr(lib, f"mpeg4fa_fill_{name}").restype = ctypes.c_int64
             getattr(lib, f"mpeg4fa_fill_{name}").argtypes = [i]
+        lib.mpeg4fa_deform_frame.argtypes = [p, p, i, p, i, p, p, p, p]
+        lib.mpeg4fa_deform_frame.restype = ctypes.c_int64
+        lib.mpeg4fa_affine_points.argtypes = [p, p, i, p]
+        lib.mpeg4fa_affine_points.restype = ctypes.c_int64
         _lib, _lib_error = lib, None
         return lib
     return None

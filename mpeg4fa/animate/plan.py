@@ -123,8 +123,7 @@ class _Plan:
                                       pos.source if pos else model.source, pos.line if pos else None,
                                       pos.col if pos else None)
             self.inst.append({"animated": animated, "neutral": neutral, "lin": lin})
-        self._deform: list[_DeformCoord] | None = None
-        self._neutral_affine: list[tuple[np.ndarray, np.ndarray]] | None = None
+        self._deform: Any = None             # the single-frame path (mpeg4fa.animate.single.FramePlan), lazily
         self._static_affine = [None if d["animated"] else model.instance_affine(m)
                                for m, d in zip(model.meshes, self.inst)]
 
@@ -137,61 +136,12 @@ class _Plan:
 
     def deform(self, amp: np.ndarray) -> list[np.ndarray]:
         """One frame: amp (1, N_CHANNELS + 1) → per mesh instance (N, 3) float32 Face-frame points (quiet:
-        points beyond the float32 range are a ValidationError, issue #29)."""
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
-            out = self._deform_frame(amp)
-            bad = [m.name for m, p in zip(self.model.meshes, out) if not np.isfinite(p.sum(dtype=np.float64))]
-        if bad:
-            raise ValidationError(f"the points of mesh {bad[0]} leave the float32 range (the FAP values are too "
-                                  f"large for this model's tables; D10: no non-finite number)", self.model.source)
-        return out
-
-    def _deform_frame(self, amp: np.ndarray) -> list[np.ndarray]:
-        model = self.model
+        points beyond the float32 range are a ValidationError, issue #29); :mod:`mpeg4fa.animate.single`."""
         if self._deform is None:
-            self._deform = [_DeformCoord(cp, model.targets[c]) for c, cp in enumerate(self.coords)]
-        local = []
-        for cp, dc in zip(self.coords, self._deform):
-            pts = cp.neutral.astype(np.float32)
-            if cp.n_t:
-                dc.add_to(pts, cp.lengths(amp)[0] * cp.scale)
-            local.append(pts)
-        # Transform instances whose node has an op with a non-zero amplitude in this frame; the others keep
-        # their neutral affine (precomputed)
-        if self._neutral_affine is None:
-            self._neutral_affine = [tr.affine() for tr in model.transforms]
-        row = amp[0]
-        affine = list(self._neutral_affine)
-        done: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        for k, tr in enumerate(model.transforms):
-            key = id(tr.node)
-            ops = self.node_ops.get(key)
-            if not ops:
-                continue
-            if key not in done:
-                fields = _scalar_fields(tr, ops, row)
-                if fields is None:
-                    continue
-                done[key] = trs_affine(fields[0], fields[1], fields[2], tr.center, tr.scale_orientation)
-            affine[k] = done[key]
-        out = []
-        for mi, m in enumerate(model.meshes):
-            aff = self._static_affine[mi]
-            if aff is None:
-                lin, off = np.eye(3), np.zeros(3)
-                for k in m.chain:
-                    li, oi = affine[k]
-                    off = lin @ oi + off
-                    lin = lin @ li
-                aff = (lin, off)
-            lin, off = aff
-            p = local[m.coord]
-            if not (np.array_equal(lin, np.eye(3)) and not off.any()):
-                p = (p @ lin.T.astype(np.float32)) + off.astype(np.float32)
-            elif len(out) and any(o is p for o in out):
-                p = p.copy()
-            out.append(p)
-        return out
+            from .single import FramePlan
+
+            self._deform = FramePlan(self)
+        return self._deform.deform(amp)
 
     # ---------------------------------------------------------------- transforms (D4)
     def transform_fields(self, amp: np.ndarray, frame_numbers: np.ndarray, diags: list[Diagnostic] | None,
@@ -458,121 +408,6 @@ def _blocks(cp: _CoordPlan, lin: np.ndarray, neutral: np.ndarray) -> list[tuple[
         dense = np.vstack([dense, flat_neutral[None, 3 * a:3 * e]]).astype(np.float32)
         out.append((3 * a, 3 * e, tj, dense))
     return out
-
-
-def _scalar_fields(tr, ops, row: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """D4 for one frame in plain floats (the batch path's quaternion arithmetic, without array overhead):
-    translation (3,), rotation quaternion (4,) xyzw, scale (3,); None when no op has a non-zero amplitude."""
-    import math
-
-    qx, qy, qz, qw = (float(x) for x in tr.rotation_quat)
-    sx, sy, sz = (float(x) for x in tr.scale)
-    tx, ty, tz = (float(x) for x in tr.translation)
-    moved = False
-    for op, unit in ops:
-        a = float(row[op.channel]) * unit
-        if a == 0.0:
-            continue
-        moved = True
-        if op.kind == "rotation":
-            h = 0.5 * a * op.angle
-            sh = math.sin(h)
-            bx, by, bz, bw = op.axis[0] * sh, op.axis[1] * sh, op.axis[2] * sh, math.cos(h)
-            qx, qy, qz, qw = (qw * bx + qx * bw + qy * bz - qz * by, qw * by - qx * bz + qy * bw + qz * bx,
-                              qw * bz + qx * by - qy * bx + qz * bw, qw * bw - qx * bx - qy * by - qz * bz)
-        elif op.kind == "translation":
-            tx, ty, tz = tx + a * op.vec[0], ty + a * op.vec[1], tz + a * op.vec[2]
-        else:
-            sx *= 1.0 + a * (op.vec[0] - 1.0)
-            sy *= 1.0 + a * (op.vec[1] - 1.0)
-            sz *= 1.0 + a * (op.vec[2] - 1.0)
-    if not moved:
-        return None
-    return np.array([tx, ty, tz]), np.array([qx, qy, qz, qw]), np.array([sx, sy, sz])
-
-
-class _DeformCoord:
-    """Single-frame fast path (``deform``): few active FaceDefMesh entries → per-entry fancy adds (O(their
-    rows)); many → one sparse matrix–vector product over the tables' non-zeros (scipy CSR, float32)."""
-
-    def __init__(self, cp: _CoordPlan, ct: _tab.CoordTargets) -> None:
-        self.n_t = cp.n_t
-        if not cp.n_t:
-            return
-        entries, first = np.unique(ct.entry, return_index=True)
-        entries = entries[np.argsort(first)]
-        n_int = np.array([int(np.count_nonzero(ct.entry == e)) for e in entries])
-        mi = int(n_int.max())
-        tgt = np.full((entries.shape[0], mi), cp.n_t, np.int64)   # cp.n_t → the appended zero weight
-        v_rows, d_rows = [], []
-        for ei, e in enumerate(entries.tolist()):
-            js = np.nonzero(ct.entry == e)[0]
-            tgt[ei, : js.shape[0]] = js
-            idx = cp.target_indices[js[0]]
-            d = np.zeros((idx.shape[0], mi, 3))
-            for r, j in enumerate(js.tolist()):
-                d[:, r] = ct.disp[j]
-            v_rows.append(idx)
-            d_rows.append(d)
-        self.tgt = tgt
-        self.n_rows = int(sum(i.shape[0] for i in v_rows))
-        self.nnz = int(sum(i.shape[0] * int(k) * 3 for i, k in zip(v_rows, n_int)))
-        # per-entry layout for frames where only a few entries move: vertex indices (unique within an entry,
-        # D2) and D as (n_intervals, K, 3) float32
-        self.entry_idx = v_rows
-        self.entry_d = [np.ascontiguousarray(d.transpose(1, 0, 2), dtype=np.float32) for d in d_rows]
-        self.entry_rows = np.array([i.shape[0] for i in v_rows])
-        self.n = cp.neutral.shape[0]
-        self._csr = None
-        self._csr_parts = (v_rows, d_rows, tgt)
-
-    def csr(self):
-        """(3N, n_t + 1) float32 CSR matrix M with M[3v + c, j] = D of target j at vertex v, coordinate c:
-        many active entries → local += (M @ w).reshape(N, 3), one C loop over the non-zeros (scipy)."""
-        if self._csr is None:
-            from scipy import sparse
-
-            v_rows, d_rows, tgt = self._csr_parts
-            rows, cols, vals = [], [], []
-            for ei, (idx, d) in enumerate(zip(v_rows, d_rows)):
-                for i in range(d.shape[1]):
-                    j = int(tgt[ei, i])
-                    if j == self.n_t:
-                        continue
-                    for c in range(3):
-                        rows.append(3 * idx + c)
-                        cols.append(np.full(idx.shape[0], j, np.int64))
-                        vals.append(d[:, i, c])
-            m = sparse.csr_matrix((np.concatenate(vals).astype(np.float32),
-                                   (np.concatenate(rows), np.concatenate(cols))), shape=(3 * self.n, self.n_t + 1))
-            m.sum_duplicates()
-            m.indices = m.indices.astype(np.int32)
-            m.indptr = m.indptr.astype(np.int32)
-            self._csr = m
-        return self._csr
-
-    def add_to(self, local: np.ndarray, w: np.ndarray) -> None:
-        """local (N, 3) float32 += Σ weights × D for one frame; w (n_t,) scaled weights s_f·ℓ."""
-        if not self.n_t:
-            return
-        we = np.append(w, 0.0).astype(np.float32)[self.tgt]          # (E, max_intervals)
-        active = we.any(axis=1)
-        if not active.any():
-            return
-        act = np.flatnonzero(active)
-        # cost model (measured on a 2-core machine): ~12 µs per entry + ~15 ns per row, vs ~1 ns per non-zero
-        if 12e-6 * act.shape[0] + 15e-9 * float(self.entry_rows[act].sum()) < 1e-9 * self.nnz:
-            for ei in act.tolist():
-                wi = we[ei]
-                d = self.entry_d[ei]
-                nzi = np.flatnonzero(wi).tolist()
-                contrib = d[nzi[0]] * wi[nzi[0]]
-                for i in nzi[1:]:
-                    contrib += d[i] * wi[i]
-                local[self.entry_idx[ei]] += contrib
-            return
-        wfull = np.append(w, 0.0).astype(np.float32)
-        local += (self.csr() @ wfull).reshape(-1, 3)
 
 
 #: the decoder's plans, per model (weakly: a model's plans go with it) and per option key; a FaceModel is
