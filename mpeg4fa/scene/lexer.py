@@ -285,7 +285,7 @@ def _fast_convert(body: str, is_int: bool) -> np.ndarray | None:
         body = body.replace(",", " ")
     if not body.strip():
         return np.zeros(0, dtype=np.int64 if is_int else np.float64)
-    if len(body) > MAX_NUMBER_CHARS and _LONG_TOKEN.search(body):
+    if len(body) > MAX_NUMBER_CHARS and max(map(len, body.split())) > MAX_NUMBER_CHARS:
         return None                      # the slow path refuses the over-long token at its position
     try:
         with warnings.catch_warnings():

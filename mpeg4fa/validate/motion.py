@@ -39,16 +39,20 @@ class _Probe:
         self.sizes = [len(p) for p in neutral]
         self.offsets = np.cumsum([0] + self.sizes)
         self.neutral = np.concatenate(neutral) if neutral else np.zeros((0, 3))
-        from scipy.spatial import cKDTree
-
-        self.tree = cKDTree(self.neutral) if len(self.neutral) else None
         fp = model.feature_points
         self.lead: dict[str, int] = {}
-        for p in spec.feature_points():
-            if model.fp_present[p.fdp_index] and self.tree is not None:
-                self.lead[p.label] = int(self.tree.query(fp[p.fdp_index])[1])
+        have = [p for p in spec.feature_points() if model.fp_present[p.fdp_index]] if len(self.neutral) else []
+        if have:
+            # the nearest vertex of each feature point (exact distances; no k-d tree to build or import for ~80
+            # queries)
+            for p in have:
+                d = self.neutral - fp[p.fdp_index]
+                self.lead[p.label] = int(np.argmin(np.einsum("ij,ij->i", d, d)))
         self.faces = [m.faces.astype(np.int64) + self.offsets[i] for i, m in enumerate(model.meshes)]
         self.scale = float(np.ptp(self.neutral, axis=0).max()) if len(self.neutral) else 1.0
+        # per mesh: the neutral face normals and their lengths (every FAP's MOT005 compares against them)
+        self.normals0 = [_tri_normals(self.neutral, f) for f in self.faces]
+        self.areas0 = [np.sqrt(np.einsum("ij,ij->i", n, n)) for n in self.normals0]
 
     def deform(self, values: dict) -> np.ndarray:
         out = self.model.deform(values)
@@ -56,7 +60,15 @@ class _Probe:
 
 
 def _tri_normals(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    return np.cross(points[faces[:, 1]] - points[faces[:, 0]], points[faces[:, 2]] - points[faces[:, 0]])
+    """(F, 3) unnormalised normals (e1 × e2) of the triangles ``faces`` (F, 3) of ``points`` (N, 3)."""
+    p0 = points[faces[:, 0]]
+    e1 = points[faces[:, 1]] - p0
+    e2 = points[faces[:, 2]] - p0
+    out = np.empty_like(e1)
+    out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+    out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+    out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    return out
 
 
 def check_motion(model, col: Collector) -> None:
@@ -130,17 +142,17 @@ def _check_direction(f, sign, amp, unit, delta, probe, col, pos) -> None:
 
 
 def _check_faces(f, sign, amp, pts, delta, probe, col, pos) -> None:
-    moved = np.linalg.norm(delta, axis=1) > 1e-9 * probe.scale
+    eps = 1e-9 * probe.scale
+    moved = np.einsum("ij,ij->i", delta, delta) > eps * eps
     flipped = degenerate = 0
-    for faces in probe.faces:
+    for faces, n0_all, a0_all in zip(probe.faces, probe.normals0, probe.areas0):
         touched = moved[faces].any(axis=1)
         if not touched.any():
             continue
         fc = faces[touched]
-        n0 = _tri_normals(probe.neutral, fc)
+        n0, a0 = n0_all[touched], a0_all[touched]
         n1 = _tri_normals(pts, fc)
-        a0 = np.linalg.norm(n0, axis=1)
-        a1 = np.linalg.norm(n1, axis=1)
+        a1 = np.sqrt(np.einsum("ij,ij->i", n1, n1))
         good = a0 > 0
         flipped += int(np.count_nonzero((np.einsum("ij,ij->i", n0, n1) < 0) & good))
         degenerate += int(np.count_nonzero((a1 < 1e-4 * a0) & good))

@@ -275,6 +275,28 @@ def check_coverage(by_key: dict[tuple[int, int], list[Node]], fdp: Node, col: Co
                     f"{', '.join(f'{s} {name(s)}' for s in missing)})", where)
 
 
+def _fan_triangles(polys: list[np.ndarray]) -> tuple[np.ndarray, int]:
+    """(F, 3) int64 fan triangles of the polygons (grouped by polygon size; the checks do not depend on the
+    order), and the number of degenerate polygons (fewer than 3 vertices, or a vertex twice) that give none;
+    vectorised per polygon size (issue 20: validate speed)."""
+    sizes = np.fromiter((len(p) for p in polys), np.int64, len(polys))
+    parts, good = [], 0
+    for n in np.unique(sizes).tolist():
+        if n < 3:
+            continue
+        rows = np.stack([polys[i] for i in np.flatnonzero(sizes == n).tolist()])     # (P, n)
+        srt = np.sort(rows, axis=1)
+        r = rows[~(srt[:, 1:] == srt[:, :-1]).any(axis=1)]
+        good += r.shape[0]
+        t = np.empty((r.shape[0], n - 2, 3), np.int64)
+        t[:, :, 0] = r[:, :1]
+        t[:, :, 1] = r[:, 1:-1]
+        t[:, :, 2] = r[:, 2:]
+        parts.append(t.reshape(-1, 3))
+    tri = np.concatenate(parts) if parts else np.zeros((0, 3), np.int64)
+    return tri, len(polys) - good
+
+
 def check_meshes(ifs_nodes: list[Node], col: Collector) -> None:
     """MSH001..MSH005 on each distinct IndexedFaceSet of the faceSceneGraph."""
     for k, ifs in enumerate(ifs_nodes):
@@ -290,15 +312,7 @@ def check_meshes(ifs_nodes: list[Node], col: Collector) -> None:
         if len(out):
             col.add("MSH005", f"{name}: coordIndex value {flat[out[0]]} is outside 0..{n - 1}", where)
             continue
-        tris = []
-        degenerate = 0
-        for p in polys:
-            if len(p) < 3 or len(np.unique(p)) < len(p):
-                degenerate += 1
-                continue
-            for i in range(1, len(p) - 1):
-                tris.append((p[0], p[i], p[i + 1]))
-        tri = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
+        tri, degenerate = _fan_triangles(polys)
         if len(tri):
             area = 0.5 * np.linalg.norm(np.cross(pts[tri[:, 1]] - pts[tri[:, 0]], pts[tri[:, 2]] - pts[tri[:, 0]]),
                                         axis=1)
