@@ -1,36 +1,53 @@
-"""Decoder speed (issue 5), printed as ratios measured in this one run.
+"""Decoder speed (issues 5 and 20): every goal printed against its figure, measured in this one run, with the CPU.
 
 Model: 10k vertices, one FaceDefTables for each of the 66 low-level FAPs, 4 intervals each, every table moving
 the 10 % of vertices nearest a random centre (``mpeg4fa.model.build.synthetic_face``).  Stream: 10k frames,
 all 66 FAPs transmitted in every frame.
 
-* batch decode time (compiled kernel, and the numpy GEMM backend) vs this machine's roofline — the first decode
-  of the process (fresh output pages) and the best of repeated decodes (pages recycled by the buffer pool): max(output bytes ÷ memory-copy bandwidth, table flops ÷
-  float32 GEMM rate), both measured here; table flops = 2 × T × Σ_targets 3·K (the tables' non-zeros);
-* speed-up over the plain-loop reference decoder (``mpeg4fa.animate.reference``) on a frame subset, and the
-  largest difference between the two;
-* single-frame ``FaceModel.deform`` time.
+* the roofline: max(output bytes ÷ memory bandwidth, table flops ÷ float32 GEMM rate), the bandwidth the fastest
+  of a one-thread copy, a streaming fill (libc memset: non-temporal stores at this size) and an all-threads fill,
+  the flops 2 × T × Σ_targets 3·K (the tables' non-zeros), all measured here;
+* pooled batch decode (output pages recycled by the buffer pool) with ``backend="auto"`` (what the calibration
+  chose, ``mpeg4fa bench --quick``), the kernel and numpy: goal ≤ 2 × the roofline; auto never slower than the
+  slower backend;
+* the first decode of a fresh process (what a one-shot ``mpeg4fa decode`` runs; fresh output pages): goal ≤ 3 ×
+  the roofline; and the whole one-shot CLI (start-up, model, stream, decode, write) for the record;
+* ``FaceModel.deform`` with all 66 FAPs on the DEFAULT model (20,711 vertices, 6 Transforms): goal < 1 ms;
+* chunked decode to an .npz file: peak memory (bounded by a few chunks, not the stream) and whether writing
+  overlaps decoding (chunked write time < decode time + write time);
+* the plain-loop reference decoder on a frame subset: speed-up and the largest difference.
 
-Usage: ``python benchmarks/decode.py [--frames 10000] [--vertices 10000]``.
+``--json PATH`` writes the figures as JSON too.  Usage: ``python benchmarks/decode.py [--frames 10000]
+[--vertices 10000] [--json figures.json]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
+import ctypes.util
+import json
 import os
+import subprocess
 import sys
+import tempfile
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
 
+from _machine import cache_sizes, cpu_flags, cpu_model, describe, load_average  # noqa: E402
 from mpeg4fa import decode  # noqa: E402
-from mpeg4fa.animate import buffers, kernel  # noqa: E402
+from mpeg4fa.animate import buffers, calibrate, kernel  # noqa: E402
+from mpeg4fa.animate.plan import plan_for  # noqa: E402
 from mpeg4fa.animate.reference import reference_decode  # noqa: E402
 from mpeg4fa.fap.stream import FapStream  # noqa: E402
-from mpeg4fa.model import FaceModel  # noqa: E402
+from mpeg4fa.model import FaceModel, load_model  # noqa: E402
 from mpeg4fa.model.build import synthetic_face  # noqa: E402
 
 
@@ -43,12 +60,28 @@ def best(fn, repeat: int = 3) -> float:
     return min(ts)
 
 
-def copy_bandwidth() -> float:
-    """Bytes per second of np.copyto between two pre-touched 256 MiB float32 buffers (best of 5)."""
+def bandwidths() -> dict[str, float]:
+    """Bytes per second written: one-thread np.copyto, one-thread libc memset (streaming stores at this size) and
+    memset from every thread on its own slice (ctypes releases the GIL), into pre-touched 256 MiB buffers."""
     a = np.ones(64 * 1024 * 1024, np.float32)
     b = np.zeros_like(a)
-    t = best(lambda: np.copyto(b, a), 5)
-    return a.nbytes / t
+    libc = ctypes.CDLL(ctypes.util.find_library("c"))
+    libc.memset.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_size_t]
+    out = {"copy": a.nbytes / best(lambda: np.copyto(b, a), 5),
+           "stream_fill": b.nbytes / best(lambda: libc.memset(b.ctypes.data, 0, b.nbytes), 5)}
+    n = kernel.threads()
+    bounds = np.linspace(0, b.nbytes, n + 1).astype(np.int64) // 64 * 64
+
+    def all_threads() -> None:
+        ts = [threading.Thread(target=libc.memset, args=(b.ctypes.data + int(bounds[k]), 0,
+                                                         int(bounds[k + 1] - bounds[k]))) for k in range(n)]
+        for t in ts:
+            t.start()
+        for t in ts:
+            t.join()
+
+    out["all_threads_fill"] = b.nbytes / best(all_threads, 5)
+    return out
 
 
 def gemm_rate() -> float:
@@ -60,12 +93,61 @@ def gemm_rate() -> float:
     return 2.0 * n ** 3 / best(lambda: a @ b, 3)
 
 
+FRESH = """
+import sys, time, numpy as np
+sys.path.insert(0, {root!r})
+from mpeg4fa import decode
+from mpeg4fa.fap.stream import FapStream
+from mpeg4fa.model import FaceModel
+from mpeg4fa.model.build import synthetic_face
+model = FaceModel.from_scene(synthetic_face({n}))
+rng = np.random.default_rng(7)
+st = FapStream.empty({t}, 25.0)
+for f in range(3, 69):
+    st.set_fap(f, rng.uniform(-450, 450, {t}).round())
+decode(model, FapStream.empty(2), range_check="lenient")
+t0 = time.perf_counter()
+a = decode(model, st, range_check="lenient", exact=False)
+print(time.perf_counter() - t0, a.meta["backend"])
+"""
+
+CHUNKED = """
+import resource, sys, time, numpy as np
+sys.path.insert(0, {root!r})
+from mpeg4fa.animate import decode_iter
+from mpeg4fa.export import write
+from mpeg4fa.fap.stream import FapStream
+from mpeg4fa.model import FaceModel
+from mpeg4fa.model.build import synthetic_face
+model = FaceModel.from_scene(synthetic_face({n}))
+rng = np.random.default_rng(7)
+st = FapStream.empty({t}, 25.0)
+for f in range(3, 69):
+    st.set_fap(f, rng.uniform(-450, 450, {t}).round())
+list(decode_iter(model, FapStream.empty(2), range_check="lenient"))
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+t0 = time.perf_counter()
+for c in decode_iter(model, st, chunk={chunk}, exact=False, range_check="lenient"):
+    pass
+t_decode = time.perf_counter() - t0
+t0 = time.perf_counter()
+write(decode_iter(model, st, chunk={chunk}, exact=False, range_check="lenient"), {out!r})
+t_both = time.perf_counter() - t0
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(t_decode, t_both, (peak - base) * 1024)
+"""
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=10_000)
     ap.add_argument("--vertices", type=int, default=10_000)
     ap.add_argument("--ref-frames", type=int, default=2)
+    ap.add_argument("--json", default=None, help="also write the figures to this JSON file")
     args = ap.parse_args()
+    fig: dict = {"cpu": {"model": cpu_model(), "flags": cpu_flags(), "caches": cache_sizes(),
+                         "threads": kernel.threads()}, "load_before": load_average()}
+    print(describe())
     t0 = time.perf_counter()
     scene = synthetic_face(args.vertices)
     model = FaceModel.from_scene(scene)
@@ -79,102 +161,117 @@ def main() -> None:
     n = model.coords[0].neutral.shape[0]
     table_flops = 2.0 * args.frames * nnz3
     out_bytes = args.frames * n * 3 * 4
-    t0 = time.perf_counter()
-    backends = ["kernel", "numpy"] if kernel.available() else ["numpy"]
+    cal = calibrate.calibrate()
+    backends = (["kernel", "numpy"] if kernel.available() else ["numpy"]) + ["auto"]
     for b in backends:   # compile the plan and each backend's layout (not timed below)
-        decode(model, st.__class__.empty(2), range_check="lenient", backend=b)
-    t_plan = time.perf_counter() - t0
-    # the first decode of a process writes into fresh pages (the OS zeroes each one on first write); later
-    # decodes of the same size write into pages the buffer pool (mpeg4fa.animate.buffers) recycled
-    buffers.release()
-    t0 = time.perf_counter()
-    anim = decode(model, st, range_check="lenient")
-    t_first = time.perf_counter() - t0
-    # the machine is shared: measure bandwidth, GEMM rate and each decode three times, interleaved; keep the best
-    bw, gemm = 0.0, 0.0
+        decode(model, FapStream.empty(2), range_check="lenient", backend=b)
+    # the machine may be shared: bandwidths, GEMM rate and each decode three times, interleaved; keep the best
+    bws: dict[str, float] = {}
+    gemm = 0.0
     times = {b: float("inf") for b in backends}
     for _ in range(3):
-        bw, gemm = max(bw, copy_bandwidth()), max(gemm, gemm_rate())
+        for k, v in bandwidths().items():
+            bws[k] = max(bws.get(k, 0.0), v)
+        gemm = max(gemm, gemm_rate())
         for b in backends:
-            anim = None
             time.sleep(0.3)      # let BLAS worker threads (they spin after a GEMM) go idle before timing
             t0 = time.perf_counter()
-            anim = decode(model, st, range_check="lenient", backend=b)
+            decode(model, st, range_check="lenient", backend=b, exact=False)
             times[b] = min(times[b], time.perf_counter() - t0)
-            if os.environ.get("DECODE_BENCH_VERBOSE"):
-                print(f"  {b}: {time.perf_counter() - t0:.3f} s", file=sys.stderr)
-    roof = max(out_bytes / bw, table_flops / gemm)
-    t_batch = times[backends[0]]
-    plan = model._cache[("plan", "extrapolate", "fapu", "fapu")]
-    blocks = plan.blocks(0)
-    gemm_flops = 2.0 * args.frames * sum(d.shape[0] * d.shape[1] for _, _, _, d in blocks)
-    got_k = anim.meshes[0].points                       # the last decode (numpy backend)
-    # where the kernel's time goes: the same work into an output that is already paged in, and what a fresh
-    # output of that size costs this machine by itself (np.empty + one write pass, vs the write pass alone)
-    touched = fresh_fill = warm_fill = None
-    if len(backends) > 1:
-        from mpeg4fa.animate.decoder import _defaults, prepare
+    bw = max(bws.values())
+    mem_term, flop_term = out_bytes / bw, table_flops / gemm
+    roof = max(mem_term, flop_term)
+    auto_ran = cal["backend"]
+    slower = max(times[b] for b in backends if b != "auto")
+    noise = float(cal.get("noise") or 0.0)
+    print(f"model: {n} vertices, {len(ct)} targets (66 FAPs x 4 intervals), build {t_build:.2f} s; stream "
+          f"{args.frames} frames, output {out_bytes / 1e9:.2f} GB, table {table_flops / 1e9:.2f} GFLOP")
+    print("memory: " + ", ".join(f"{k.replace('_', ' ')} {v / 1e9:.2f} GB/s" for k, v in bws.items())
+          + f" -> {bw / 1e9:.2f} GB/s; float32 GEMM {gemm / 1e9:.1f} GFLOP/s")
+    print(f"roofline: max({mem_term:.3f} s memory, {flop_term:.3f} s flops) = {roof:.3f} s")
+    print(f"auto runs {auto_ran}" + (f" ({cal['variant']}{', streaming' if cal.get('stream') else ''})"
+                                     if auto_ran == "kernel" else "") + f": {cal['reason']}")
+    for b in backends:
+        print(f"  pooled batch decode, {b:6s}: {times[b]:.3f} s -> {times[b] / roof:5.2f} x roofline")
+    ok_pooled = times["auto"] / roof <= 2.0
+    ok_auto = times["auto"] <= slower * (1 + max(noise, 0.05))
+    print(f"GOAL pooled batch decode <= 2 x roofline: {times['auto'] / roof:.2f} x ({'met' if ok_pooled else 'NOT met'})")
+    print(f"GOAL auto never slower than the slower backend beyond noise: auto {times['auto']:.3f} s vs slower "
+          f"{slower:.3f} s, noise {100 * noise:.0f} % ({'met' if ok_auto else 'NOT met'})")
+    fig.update(roofline_s=roof, memory_term_s=mem_term, flops_term_s=flop_term, bandwidth=bws, gemm_flops=gemm,
+               pooled_s=times, auto=auto_ran, auto_variant=cal.get("variant"))
 
-        amp, _ = prepare(model, st, _defaults(range_check="lenient"))
-        kd = plan.kernel_data(0)
-        buf = np.empty((args.frames, 3 * n), np.float32)
-        kd.fill(buf, amp)
-        touched = best(lambda: kd.fill(buf, amp), 3)
-        del buf
-        fresh_fill = best(lambda: np.empty((args.frames, 3 * n), np.float32).fill(1.0), 2)
-        buf = np.empty((args.frames, 3 * n), np.float32)
-        buf.fill(0.0)
-        warm_fill = best(lambda: buf.fill(1.0), 2)
-        del buf
-    if len(backends) > 1:
-        k_vs_np = float(np.max(np.abs(decode(model, _slice(st, np.arange(64)), range_check="lenient",
-                                             backend="kernel").meshes[0].points - got_k[:64])))
+    # the first decode of a fresh process (fresh output pages), and the whole one-shot CLI
+    buffers.release()
+    r = subprocess.run([sys.executable, "-c", FRESH.format(root=str(ROOT), n=args.vertices, t=args.frames)],
+                       capture_output=True, text=True, timeout=600)
+    t_fresh = float(r.stdout.split()[0]) if r.returncode == 0 else float("nan")
+    ok_fresh = t_fresh / roof <= 3.0
+    print(f"GOAL first decode in a fresh process <= 3 x roofline: {t_fresh:.3f} s -> {t_fresh / roof:.2f} x "
+          f"({'met' if ok_fresh else 'NOT met'})")
+    fig["fresh_s"] = t_fresh
+    with tempfile.TemporaryDirectory(dir="/dev/shm" if Path("/dev/shm").is_dir() else None) as tmp:
+        from mpeg4fa.fap import write_fap
+        from mpeg4fa.scene import save
 
+        save(scene, Path(tmp) / "m.wrl")
+        write_fap(st, Path(tmp) / "s.fap")
+        t0 = time.perf_counter()
+        r = subprocess.run([str(Path(sys.executable).with_name("mpeg4fa")), "decode", str(Path(tmp) / "s.fap"),
+                            "-m", str(Path(tmp) / "m.wrl"), "-o", str(Path(tmp) / "o.npz"), "--no-exact", "--json",
+                            "--no-progress", "-q", "--range-check", "lenient"], capture_output=True, text=True)
+        t_cli = time.perf_counter() - t0
+        ran = json.loads(r.stdout).get("backend") if r.returncode == 0 else f"failed: {r.stderr[-200:]}"
+        print(f"  one-shot CLI (start-up, model, stream, decode, write {out_bytes / 1e9:.2f} GB npz): {t_cli:.2f} s "
+              f"({t_cli / roof:.1f} x roofline; JSON backend: {ran})")
+        fig["cli_s"] = t_cli
+        # chunked decode to a file: memory bounded, writing overlapping decoding
+        chunk = 1024
+        r = subprocess.run([sys.executable, "-c", CHUNKED.format(root=str(ROOT), n=args.vertices, t=args.frames,
+                                                                 chunk=chunk, out=str(Path(tmp) / "c.npz"))],
+                           capture_output=True, text=True, timeout=600)
+        if r.returncode == 0:
+            t_dec, t_both, grown = (float(x) for x in r.stdout.split())
+            chunk_bytes = chunk * n * 12
+            t_write = best(lambda: Path(tmp, "copy.bin").write_bytes(Path(tmp, "c.npz").read_bytes()), 1)
+            print(f"GOAL chunked decode to a file keeps memory bounded: peak grew {grown / 1e6:.0f} MB = "
+                  f"{grown / chunk_bytes:.1f} chunks of {chunk} frames for a {out_bytes / 1e9:.2f} GB output "
+                  f"({'met' if grown < 6 * chunk_bytes + 64e6 else 'NOT met'}); decode {t_dec:.2f} s, decode + "
+                  f"write {t_both:.2f} s vs decode + a plain copy of the file {t_dec + t_write:.2f} s "
+                  f"({'overlapped' if t_both < t_dec + t_write else 'NOT overlapped'})")
+            fig.update(chunked_peak_bytes=grown, chunked_decode_s=t_dec, chunked_write_s=t_both)
+        else:
+            print(f"chunked decode failed: {r.stderr[-300:]}")
+
+    # deform on the default model
+    dm = load_model()
+    allf = {f: float(v) for f, v in zip(range(3, 69), st.values[0, 2:])}
+    dm.deform(allf)
+    samples = [best(lambda: dm.deform(allf), 1) for _ in range(200)]
+    t_def, t_def_min = float(np.median(samples)), float(np.min(samples))
+    pts = sum(len(c.neutral) for c in dm.coords)
+    print(f"GOAL deform, all 66 FAPs, default model ({pts} vertices, {len(dm.transforms)} Transforms) < 1 ms: median "
+          f"{t_def * 1e3:.3f} ms, best {t_def_min * 1e3:.3f} ms ({'met' if t_def < 1e-3 else 'NOT met'})")
+    fig.update(deform_median_s=t_def, deform_best_s=t_def_min)
+
+    # the reference decoder on a frame subset
     sub = np.arange(args.ref_frames)
     t0 = time.perf_counter()
     ref = reference_decode(scene, _slice(st, sub), unmasked="hold")
     t_ref = (time.perf_counter() - t0) / len(sub)
     got = decode(model, _slice(st, sub), range_check="lenient").meshes[0].points.astype(np.float64)
-    diff = float(np.max(np.abs(got - ref[0])))
     rel = float(np.max(np.abs(got - ref[0]) / np.maximum(1.0, np.abs(ref[0]))))
-    per_frame = t_batch / args.frames
-
-    one = {3: 300.0}
-    allf = {f: float(v) for f, v in zip(range(3, 69), st.values[0, 2:])}
-    model.deform(allf)
-    t_def1 = np.median([best(lambda: model.deform(one), 1) for _ in range(50)])
-    t_def = np.median([best(lambda: model.deform(allf), 1) for _ in range(50)])
-    t_def_min = best(lambda: model.deform(allf), 50)
-    del anim
-
-    print(f"model: {n} vertices, {len(ct)} targets (66 FAPs x 4 intervals), build {t_build:.2f} s, "
-          f"plan {t_plan:.2f} s")
-    print(f"machine: copy {bw / 1e9:.2f} GB/s, float32 GEMM {gemm / 1e9:.1f} GFLOP/s")
-    print(f"stream: {args.frames} frames; output {out_bytes / 1e9:.2f} GB; table {table_flops / 1e9:.2f} GFLOP")
-    print(f"roofline: max({out_bytes / bw:.3f} s memory, {table_flops / gemm:.3f} s flops) = {roof:.3f} s")
-    roof_basis = max(out_bytes / bw, gemm_flops / gemm)
-    print(f"first batch decode of the process (fresh pages, {backends[0]}): {t_first:.3f} s -> "
-          f"{t_first / roof:.2f} x roofline")
-    print(f"batch decode ({backends[0]}, pooled output pages): {t_batch:.3f} s  -> {t_batch / roof:.2f} x roofline "
-          f"(target <= 2); "
-          f"{out_bytes / t_batch / 1e9:.1f} GB/s of output, {table_flops / t_batch / 1e9:.0f} GFLOP/s of table "
-          f"non-zeros ({kernel.threads()} threads)" if backends[0] == "kernel" else
-          f"batch decode (numpy; kernel not built: {kernel.unavailable_reason()}): {t_batch:.3f} s  -> "
-          f"{t_batch / roof:.2f} x roofline (target <= 2)")
-    if touched is not None:
-        print(f"  kernel into an output already paged in: {touched:.3f} s -> {touched / roof:.2f} x roofline; a fresh "
-              f"{out_bytes / 1e9:.2f} GB array costs this machine {max(fresh_fill - warm_fill, 0):.3f} s of page "
-              f"faults by itself (np.empty + fill {fresh_fill:.3f} s vs fill {warm_fill:.3f} s)")
-    if len(backends) > 1:
-        print(f"  numpy GEMM backend: {times['numpy']:.3f} s -> {times['numpy'] / roof:.2f} x roofline; the kernel "
-              f"is {times['numpy'] / t_batch:.1f} x faster; max |kernel - numpy| {k_vs_np:.1e}")
-    print(f"  the GEMM basis: {len(blocks)} column segments, GEMMs of {gemm_flops / 1e9:.1f} GFLOP "
-          f"({gemm_flops / table_flops:.1f} x the tables' non-zeros) at {gemm_flops / times['numpy'] / 1e9:.0f} "
-          f"GFLOP/s; vs the roofline of that basis ({roof_basis:.3f} s): {times['numpy'] / roof_basis:.2f} x")
+    per_frame = times["auto"] / args.frames
     print(f"reference: {t_ref:.3f} s/frame vs {per_frame * 1e3:.3f} ms/frame -> {t_ref / per_frame:.0f} x "
-          f"(target >= 200); max |diff| {diff:.2e} (relative {rel:.2e}; target 1e-5)")
-    print(f"deform: all 66 FAPs median {t_def * 1e3:.3f} ms (best {t_def_min * 1e3:.3f}), one FAP "
-          f"{t_def1 * 1e3:.3f} ms (target < 1 ms)")
+          f"(target >= 200); max relative diff {rel:.2e} (target 1e-5)")
+    if kernel.available():
+        kd = plan_for(model).kernel_data(0)
+        print(f"kernel: variants {', '.join(kernel.variants())}; tiles {kd.tiles[0]} vertices x {kd.tiles[1]} "
+              f"blocks (from L2 {cache_sizes()['L2'] // 1024} KiB); {kernel.threads()} threads")
+    print(f"load average after: {load_average()} (above the core count: other work shared the CPUs)")
+    fig["load_after"] = load_average()
+    if args.json:
+        Path(args.json).write_text(json.dumps(fig, indent=1, default=float) + "\n")
 
 
 def _slice(st: FapStream, rows: np.ndarray) -> FapStream:

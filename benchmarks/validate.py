@@ -1,13 +1,20 @@
 """Validation speed: `validate` on a ~10k-vertex model with tables for every FAP, viseme and expression
-(the default model decimated with `simplify`), goal < 2 s including parsing.  Prints the time, the share
-of each stage and the ratio to the goal."""
+(the default model decimated with `simplify`), goal < 2 s including parsing; and (issue 20) the one-shot
+``mpeg4fa validate models/default_face.wrl.gz`` in a fresh process (start-up included) on the default model
+(20,711 vertices), goal < 2 s.  Prints the times, the CPU and the ratios to the goals."""
 
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
+from _machine import describe  # noqa: E402
 
 
 def main() -> None:
@@ -46,6 +53,19 @@ def main() -> None:
     print(f"validate: best {best:.3f} s of {args.repeat} (parse {parse:.3f} s of it); "
           f"{errors} errors, {warnings} warnings")
     print(f"ratio to the 2 s goal: {best / 2.0:.2f} ({'met' if best < 2.0 else 'NOT met'})")
+    cli = Path(sys.executable).with_name("mpeg4fa")
+    walls, cpus = [], []
+    for _ in range(args.repeat):
+        r0 = os.times()
+        t = time.perf_counter()
+        subprocess.run([str(cli), "validate", str(default_model_path())], capture_output=True, check=False)
+        walls.append(time.perf_counter() - t)
+        r1 = os.times()
+        cpus.append((r1.children_user - r0.children_user) + (r1.children_system - r0.children_system))
+    w = min(walls)
+    print(f"GOAL one-shot `mpeg4fa validate` of the default model (start-up included) < 2 s: best {w:.2f} s wall, "
+          f"{min(cpus):.2f} s CPU of {args.repeat} ({'met' if w < 2.0 else 'NOT met'})")
+    print(describe())
 
 
 if __name__ == "__main__":

@@ -34,7 +34,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#define MPEG4FA_FILL_VERSION 9
+#define MPEG4FA_FILL_VERSION 10
 #define FB 16          /* frames per block */
 #define MAX_SB 64      /* the most blocks per super-block (scratch: n_targets * FB * sb floats) */
 
@@ -202,8 +202,9 @@ int64_t mpeg4fa_affine_points(float *out, const float *in, int64_t n, const doub
  * [n_channels][ldamp] float32 (frames zero-padded to a multiple of 16), lo/hi may be -inf/+inf
  * (beyond="extrapolate").  wtmp: caller-provided scratch of n_targets * 16 * sb floats (one per thread).
  * flags bit 0: streaming stores allowed; bits 1-2: the variant (0: the best this CPU runs; one it cannot run
- * is replaced by the best).  vc: vertices per tile (> 0), sb: blocks per super-block (1..MAX_SB). */
-void mpeg4fa_fill_amp(float *out, int64_t ldo, int64_t n_frames, const float *ampT, int64_t ldamp,
+ * is replaced by the best).  vc: vertices per tile (> 0), sb: blocks per super-block (1..MAX_SB).  Returns 0
+ * when every point written is finite, 1 when one may not be (D10: the caller then checks the points). */
+int64_t mpeg4fa_fill_amp(float *out, int64_t ldo, int64_t n_frames, const float *ampT, int64_t ldamp,
                       int64_t n_targets, const int32_t *ch0, const int32_t *ch1, const float *lo,
                       const float *hi, const float *c0, const float *scale, float *wtmp,
                       const float *neutral, const int64_t *vptr, const int32_t *vt, const float *vd,
@@ -221,19 +222,15 @@ void mpeg4fa_fill_amp(float *out, int64_t ldo, int64_t n_frames, const float *am
     if (sb > MAX_SB)
         sb = MAX_SB;
 #if HAVE_X86_VARIANTS
-    if (variant == 3) {
-        fill_avx512(out, ldo, n_frames, ampT, ldamp, n_targets, ch0, ch1, lo, hi, c0, scale, wtmp, neutral, vptr,
-                    vt, vd, v0, v1, b0, b1, stream, vc, sb);
-        return;
-    }
-    if (variant == 2) {
-        fill_avx2(out, ldo, n_frames, ampT, ldamp, n_targets, ch0, ch1, lo, hi, c0, scale, wtmp, neutral, vptr,
-                  vt, vd, v0, v1, b0, b1, stream, vc, sb);
-        return;
-    }
+    if (variant == 3)
+        return fill_avx512(out, ldo, n_frames, ampT, ldamp, n_targets, ch0, ch1, lo, hi, c0, scale, wtmp, neutral,
+                           vptr, vt, vd, v0, v1, b0, b1, stream, vc, sb);
+    if (variant == 2)
+        return fill_avx2(out, ldo, n_frames, ampT, ldamp, n_targets, ch0, ch1, lo, hi, c0, scale, wtmp, neutral,
+                         vptr, vt, vd, v0, v1, b0, b1, stream, vc, sb);
 #endif
-    fill_generic(out, ldo, n_frames, ampT, ldamp, n_targets, ch0, ch1, lo, hi, c0, scale, wtmp, neutral, vptr,
-                 vt, vd, v0, v1, b0, b1, 0, vc, sb);
+    return fill_generic(out, ldo, n_frames, ampT, ldamp, n_targets, ch0, ch1, lo, hi, c0, scale, wtmp, neutral,
+                        vptr, vt, vd, v0, v1, b0, b1, 0, vc, sb);
 }
 
 #else /* ==== MPEG4FA_FILL_BODY: one variant (SUFFIX, WL lanes per vector, TARGET, STREAM_W) ==================== */
@@ -317,7 +314,7 @@ TARGET static inline __attribute__((always_inline)) void CAT(group_store, SUFFIX
    groups element by element */
 TARGET static inline __attribute__((always_inline)) void CAT(block_points, SUFFIX)(
     float *orow, int64_t ldo, int64_t nf, const float *wblk, const float *neutral, const int64_t *vptr,
-    const int32_t *vt, const float *vd, int64_t c0, int64_t c1, int64_t va, int stream)
+    const int32_t *vt, const float *vd, int64_t c0, int64_t c1, int64_t va, int stream, VT *chk)
 {
     float stage[3 * WL * FB] __attribute__((aligned(64)));
     int64_t g0 = c0;
@@ -387,6 +384,10 @@ TARGET static inline __attribute__((always_inline)) void CAT(block_points, SUFFI
                 }
             }
             for (int h = 0; h < NH; h++) {
+                /* the finiteness check (D10): the sums of the displacements only (the neutral points are finite,
+                   checked when the plan is built); a non-finite lane makes chk non-finite for good (a finite
+                   overflow of chk alone makes the caller check the points themselves) */
+                chk[h] += ax[h] + ay[h] + az[h];
                 ax[h] += neutral[3 * v];
                 ay[h] += neutral[3 * v + 1];
                 az[h] += neutral[3 * v + 2];
@@ -431,7 +432,7 @@ TARGET static inline __attribute__((always_inline)) void CAT(block_weights, SUFF
     }
 }
 
-TARGET __attribute__((noinline)) static void CAT(fill, SUFFIX)(
+TARGET __attribute__((noinline)) static int64_t CAT(fill, SUFFIX)(
     float *out, int64_t ldo, int64_t n_frames, const float *ampT, int64_t ldamp, int64_t n_targets,
     const int32_t *ch0, const int32_t *ch1, const float *lo, const float *hi, const float *c0, const float *scale,
     float *wtmp, const float *neutral, const int64_t *vptr, const int32_t *vt, const float *vd, int64_t v0,
@@ -448,6 +449,9 @@ TARGET __attribute__((noinline)) static void CAT(fill, SUFFIX)(
             h++;
         va = v0 + h;
     }
+    VT chk[NH];
+    for (int h = 0; h < NH; h++)
+        chk[h] = (VT){0};
     for (int64_t s0 = b0; s0 < b1; s0 += sb) {
         const int64_t s1 = s0 + sb < b1 ? s0 + sb : b1;
         for (int64_t b = s0; b < s1; b++)
@@ -462,7 +466,7 @@ TARGET __attribute__((noinline)) static void CAT(fill, SUFFIX)(
                 const int64_t t0 = b * FB;
                 const int64_t nf = n_frames - t0 < FB ? n_frames - t0 : FB;
                 CAT(block_points, SUFFIX)(out + t0 * ldo, ldo, nf, wtmp + (b - s0) * n_targets * FB, neutral,
-                                          vptr, vt, vd, c, ce, va, stream);
+                                          vptr, vt, vd, c, ce, va, stream, chk);
             }
             c = ce;
         }
@@ -471,6 +475,15 @@ TARGET __attribute__((noinline)) static void CAT(fill, SUFFIX)(
     if (stream)
         _mm_sfence();   /* the streamed rows are visible before the caller reads them */
 #endif
+    /* 1: some lane of chk is not finite (an output may be: the caller checks the points), 0: all finite.  The
+       lanes of frames beyond n_frames summed zero weights: finite. */
+    float lanes[FB];
+    for (int h = 0; h < NH; h++)
+        memcpy(lanes + h * WL, &chk[h], sizeof(VT));
+    int64_t bad = 0;
+    for (int i = 0; i < FB; i++)
+        bad |= !(lanes[i] - lanes[i] == 0.0f);
+    return bad;
 }
 
 #undef VT

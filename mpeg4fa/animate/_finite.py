@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..errors import ValidationError
@@ -27,10 +29,13 @@ def deltas32(model: FaceModel, ct: _tab.CoordTargets, scale: np.ndarray) -> list
                           pos.line if pos else None, pos.col if pos else None)
 
 
-def check_finite(anim: Animation, source: str, record_lines: np.ndarray | None) -> None:
-    """Raise ValidationError at the first frame whose points or transform fields are not finite."""
+def check_finite(anim: Animation, source: str, record_lines: np.ndarray | None, known: Any = ()) -> None:
+    """Raise ValidationError at the first frame whose points or transform fields are not finite (``known``:
+    indices of meshes already known finite: the compiled kernel checks what it writes)."""
     bad_frame, what = None, ""
-    for m in anim.meshes:
+    for k, m in enumerate(anim.meshes):
+        if k in known:
+            continue
         if not np.isfinite(m.points.sum(dtype=np.float64)):        # one pass, no temporary
             rows = np.flatnonzero(~np.isfinite(m.points.reshape(m.points.shape[0], -1)).all(axis=1))
             if rows.size and (bad_frame is None or rows[0] < bad_frame):

@@ -5,11 +5,14 @@ that costs as much as the decode itself (the kernel zeroes every page).  :func:`
 memory comes back to the pool when the last array or view using it is garbage-collected, so the next decode
 of a similar size writes into pages that are already mapped.  Only buffers of at least ``MIN_BYTES`` are
 pooled, the pool keeps at most ``MPEG4FA_POOL_BYTES`` (default 2 GiB) of idle memory, and
-:func:`release` gives it all back; ``MPEG4FA_POOL_BYTES=0`` disables pooling.
+:func:`release` gives it all back; ``MPEG4FA_POOL_BYTES=0`` disables pooling.  A new pooled buffer is an
+anonymous mapping advised for transparent huge pages where the system has them (``madvise`` mode: one page
+fault per 2 MiB instead of per 4 KiB, issue 20: the first decode of a process).
 """
 
 from __future__ import annotations
 
+import mmap
 import os
 import threading
 
@@ -94,5 +97,18 @@ def empty(shape: tuple[int, ...], dtype: np.dtype | type = np.float32) -> np.nda
         if best >= 0:
             raw = _idle.pop(best)
     if raw is None:
-        raw = np.empty(nbytes, np.uint8)
+        raw = _fresh(nbytes)
     return np.asarray(_Lease(raw, shape, dtype))
+
+
+def _fresh(nbytes: int) -> np.ndarray:
+    """A new uint8 buffer of ``nbytes``: an anonymous mapping advised for huge pages (Linux), else np.empty."""
+    advice = getattr(mmap, "MADV_HUGEPAGE", None)
+    if advice is None or not hasattr(mmap, "MAP_ANONYMOUS"):
+        return np.empty(nbytes, np.uint8)
+    try:
+        mm = mmap.mmap(-1, nbytes, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
+        mm.madvise(advice)
+    except (OSError, ValueError):
+        return np.empty(nbytes, np.uint8)
+    return np.frombuffer(mm, np.uint8)          # keeps the mapping alive; unmapped when the last user goes

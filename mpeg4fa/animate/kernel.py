@@ -26,7 +26,7 @@ import numpy as np
 from .._data import built_libraries
 
 #: must equal MPEG4FA_FILL_VERSION in _fill.c (a stale build is not used)
-KERNEL_VERSION = 9
+KERNEL_VERSION = 10
 LANES = 16
 #: kernel variants by number (the flags bits 1-2 of mpeg4fa_fill_amp): 1 the compiler's baseline vectors,
 #: 2 AVX2 + FMA (8 lanes, 256-bit streaming stores), 3 AVX-512F (16 lanes, 512-bit streaming stores)
@@ -76,7 +76,7 @@ def load() -> Any:
             continue
         p, i = ctypes.c_void_p, ctypes.c_int64
         lib.mpeg4fa_fill_amp.argtypes = [p, i, i, p, i, i, p, p, p, p, p, p, p, p, p, p, p, i, i, i, i, i, i, i]
-        lib.mpeg4fa_fill_amp.restype = None
+        lib.mpeg4fa_fill_amp.restype = ctypes.c_int64
         for name in ("scratch_per_target", "stream_level", "variants", "best_variant", "max_superblock"):
             getattr(lib, f"mpeg4fa_fill_{name}").restype = ctypes.c_int64
         for name in ("variant_lanes", "stream_bits"):
@@ -293,27 +293,28 @@ class KernelData:
                 or (t > 1 and flat.strides[0] % 4) or (self.n_vertices and flat.strides[1] != 4):
             raise ValueError("output must be (T, 3N) float32 with contiguous rows")
 
-    def _run(self, n_blocks: int, n_threads: int | None, call) -> None:
-        """call(k, b0, b1) for thread k's block range, on the shared pool (ctypes releases the GIL)."""
+    def _run(self, n_blocks: int, n_threads: int | None, call) -> list:
+        """call(k, b0, b1) for thread k's block range, on the shared pool (ctypes releases the GIL); the calls'
+        results."""
         n_th = max(1, min(n_threads or threads(), n_blocks))
         bounds = np.linspace(0, n_blocks, n_th + 1).round().astype(np.int64)
         if n_th == 1:
-            call(0, 0, n_blocks)
-            return
+            return [call(0, 0, n_blocks)]
         global _pool
         if _pool is None or _pool._max_workers < n_th:  # noqa: SLF001
             _pool = ThreadPoolExecutor(max_workers=n_th, thread_name_prefix="mpeg4fa-fill")
-        list(_pool.map(lambda k: call(k, int(bounds[k]), int(bounds[k + 1])), range(n_th)))
+        return list(_pool.map(lambda k: call(k, int(bounds[k]), int(bounds[k + 1])), range(n_th)))
 
     def fill(self, flat: np.ndarray, amp: np.ndarray, n_threads: int | None = None, *,
-             stream: bool | None = None, variant: str | None = None, tiles: tuple[int, int] | None = None) -> None:
+             stream: bool | None = None, variant: str | None = None, tiles: tuple[int, int] | None = None) -> bool:
         """flat (T, 3N) float32 (rows may be strided, columns contiguous) ← neutral + Σ_j w_j·D_j for every
         frame, the weights w_j = s_f·ℓ_j(P_t) computed per 16-frame block in the worker threads from the
         channel amplitudes amp (T, N_CHANNELS + 1) (D3, D5; float32 arithmetic).  ``stream``: streaming stores
         allowed (the result is the same bit for bit; tests compare them); ``variant``: one of :func:`variants`
         (variants may differ in the last float32 bit: their summation orders differ); both default to
         :func:`preferred` (the calibration's choice).  ``tiles``: (vertices per tile, blocks per super-block),
-        default :attr:`tiles`."""
+        default :attr:`tiles`.  Returns True when every point written is finite (False: one may not be; D10,
+        the caller checks the points)."""
         lib = load()
         if lib is None:
             raise RuntimeError(unavailable_reason())
@@ -322,7 +323,7 @@ class KernelData:
         self._check_out(flat)
         t = flat.shape[0]
         if t == 0:
-            return
+            return True
         nb = (t + LANES - 1) // LANES
         amp_t = np.zeros((self.channels.shape[0], nb * LANES), np.float32)
         amp_t[:, :t] = amp[:, self.channels].T
@@ -345,6 +346,6 @@ class KernelData:
                 ptr(self.vd.ctypes.data))
         out_p = ptr(flat.ctypes.data)
         flags = (1 if stream else 0) | vnum << 1
-        self._run(nb, n_th, lambda k, b0, b1: lib.mpeg4fa_fill_amp(out_p, ldo, t, *pre, ptr(scratch[k].ctypes.data),
-                                                                    *post, 0, self.n_vertices, b0, b1,
-                                                                    flags, int(vc), sb))
+        n_v = self.n_vertices
+        return not any(self._run(nb, n_th, lambda k, b0, b1: lib.mpeg4fa_fill_amp(
+            out_p, ldo, t, *pre, ptr(scratch[k].ctypes.data), *post, 0, n_v, b0, b1, flags, int(vc), sb)))

@@ -231,7 +231,7 @@ class _Plan:
         self.check_output(amp.shape[0], exact)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
             anim = self._run(amp, frame_numbers, times, fps, diags, exact, backend)
-            _check_finite(anim, source or self.model.source, record_lines)
+            _check_finite(anim, source or self.model.source, record_lines, anim.meta.pop("finite_meshes", ()))
         return anim
 
     def _run(self, amp: np.ndarray, frame_numbers: np.ndarray, times: np.ndarray, fps: float,
@@ -265,6 +265,7 @@ class _Plan:
             return lin, off
 
         meshes = []
+        finite: set[int] = set()         # meshes whose points the kernel found finite (no second pass, D10)
         for mi, m in enumerate(model.meshes):
             cp = self.coords[m.coord]
             d = self.inst[mi]
@@ -273,9 +274,12 @@ class _Plan:
             if use_kernel:
                 kd = self.kernel_data(mi)
                 if cp.n_t:
-                    kd.fill(pts.reshape(t, 3 * n), amp)
+                    if kd.fill(pts.reshape(t, 3 * n), amp) and not d["animated"]:
+                        finite.add(mi)
                 else:
                     pts[...] = d["neutral"]
+                    if not d["animated"]:
+                        finite.add(mi)
             else:
                 self._fill_points(pts.reshape(t, 3 * n), w32[m.coord], self.blocks(mi))
             if d["animated"]:
@@ -294,7 +298,7 @@ class _Plan:
                                  scale=f[2], animated=self.animated[k])
                   for k, (tr, f) in enumerate(zip(model.transforms, fields))]
         fp = model.feature_points.copy() if model.fp_present.any() else None
-        ran = {"backend": "kernel" if use_kernel else "numpy"}
+        ran: dict[str, Any] = {"backend": "kernel" if use_kernel else "numpy", "finite_meshes": finite}
         if use_kernel:
             ran["kernel_variant"], stream = _kernel.preferred()
             ran["kernel_streaming"] = bool(stream)

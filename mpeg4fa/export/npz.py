@@ -15,13 +15,17 @@ Members (all plain ``.npy``, no pickles; ``numpy.load(path)`` reads them):
 
 Streaming: ``write`` also takes an iterable of Animation chunks (``mpeg4fa.animate.decode_iter``); the
 points are streamed into the zip (ZIP64) with ``.npy`` headers for the final shape, so memory does not grow
-with the stream's length.  Meshes after the first are spooled through temporary files beside the output.
+with the stream's length.  Meshes after the first are spooled through temporary files beside the output.  The
+next chunk is produced (decoded) in a thread while the current one is written (issue 20: writing overlaps
+decoding; at most two chunks beyond the one being written are alive).
 """
 
 from __future__ import annotations
 
 import os
+import queue
 import tempfile
+import threading
 import zipfile
 from collections.abc import Iterable
 from pathlib import Path
@@ -52,6 +56,59 @@ def _member(zf: zipfile.ZipFile, name: str, arr: np.ndarray) -> None:
         np.lib.format.write_array(f, arr if arr.flags.c_contiguous else arr.copy(order="C"), allow_pickle=False)
 
 
+class _ReadAhead:
+    """Iterate ``items`` one item ahead in a worker thread: the next chunk decodes while the caller writes this
+    one (the decoder's kernel and file writes release the GIL).  An exception of the producer is raised by the
+    ``next`` that reaches it; :meth:`close` stops the producer early (the writer failed)."""
+
+    _END = object()
+
+    def __init__(self, items: Iterable[Any]) -> None:
+        self._q: queue.Queue = queue.Queue(maxsize=1)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._produce, args=(iter(items),), name="mpeg4fa-npz-ahead",
+                                        daemon=True)
+        self._thread.start()
+
+    def _put(self, item: Any) -> bool:
+        while not self._stop.is_set():
+            try:
+                self._q.put(item, timeout=0.1)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def _produce(self, it) -> None:
+        try:
+            for item in it:
+                if not self._put((True, item)):
+                    return
+            self._put((True, self._END))
+        except BaseException as exc:          # handed to the consumer, raised there
+            self._put((False, exc))
+
+    def __iter__(self) -> _ReadAhead:
+        return self
+
+    def __next__(self) -> Any:
+        ok, item = self._q.get()
+        if not ok:
+            raise item
+        if item is self._END:
+            raise StopIteration
+        return item
+
+    def close(self) -> None:
+        self._stop.set()
+        while True:                          # unblock a producer waiting to put
+            try:
+                self._q.get_nowait()
+            except queue.Empty:
+                break
+        self._thread.join(timeout=60)
+
+
 def write(animation: Any, path: str | Path, *, compress: bool = False, **options: Any) -> list[Path]:
     """Write an Animation (or an iterable of Animation chunks) to ``path`` (.npz); returns ``[path]``.
 
@@ -66,14 +123,24 @@ def write(animation: Any, path: str | Path, *, compress: bool = False, **options
     if unknown:
         raise ExportError(f"{path}: the npz format takes no option(s) {', '.join(sorted(unknown))}")
     path = Path(path)
+    ahead = None
     if isinstance(animation, Animation):
-        chunks: Iterable[Animation] = [animation]
+        it: Any = iter([animation])
         total: int | None = animation.n_frames
     else:
-        chunks = animation
+        it = ahead = _ReadAhead(animation)
         total = None
+    try:
+        return _write(it, path, compress, total)
+    finally:
+        if ahead is not None:
+            ahead.close()
+
+
+def _write(it: Any, path: Path, compress: bool, total: int | None) -> list[Path]:
+    from ..animate.animation import Animation
+
     method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
-    it = iter(chunks)
     try:
         first = next(it)
     except StopIteration:
