@@ -112,7 +112,7 @@ print(time.perf_counter() - t0, a.meta["backend"])
 """
 
 CHUNKED = """
-import resource, sys, time, numpy as np
+import os, sys, threading, time, numpy as np
 sys.path.insert(0, {root!r})
 from mpeg4fa.animate import decode_iter
 from mpeg4fa.export import write
@@ -125,7 +125,16 @@ st = FapStream.empty({t}, 25.0)
 for f in range(3, 69):
     st.set_fap(f, rng.uniform(-450, 450, {t}).round())
 list(decode_iter(model, FapStream.empty(2), range_check="lenient"))
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+page = os.sysconf("SC_PAGE_SIZE")
+rss = lambda: int(open("/proc/self/statm").read().split()[1]) * page
+peak = [0]
+done = threading.Event()
+def sample():
+    while not done.is_set():
+        peak[0] = max(peak[0], rss())
+        time.sleep(0.005)
+base = rss()
+threading.Thread(target=sample, daemon=True).start()
 t0 = time.perf_counter()
 for c in decode_iter(model, st, chunk={chunk}, exact=False, range_check="lenient"):
     pass
@@ -133,8 +142,16 @@ t_decode = time.perf_counter() - t0
 t0 = time.perf_counter()
 write(decode_iter(model, st, chunk={chunk}, exact=False, range_check="lenient"), {out!r})
 t_both = time.perf_counter() - t0
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(t_decode, t_both, (peak - base) * 1024)
+done.set()
+one = next(decode_iter(model, st, chunk={chunk}, exact=False, range_check="lenient"))
+one.meta["n_frames_total"] = -(-{t} // {chunk}) * {chunk}
+def same(k):
+    for i in range(k):
+        yield one
+t0 = time.perf_counter()
+write(same(-(-{t} // {chunk})), {out!r} + ".w.npz")
+t_write = time.perf_counter() - t0
+print(t_decode, t_both, t_write, peak[0] - base)
 """
 
 
@@ -231,13 +248,12 @@ def main() -> None:
                                                                  chunk=chunk, out=str(Path(tmp) / "c.npz"))],
                            capture_output=True, text=True, timeout=600)
         if r.returncode == 0:
-            t_dec, t_both, grown = (float(x) for x in r.stdout.split())
+            t_dec, t_both, t_write, grown = (float(x) for x in r.stdout.split())
             chunk_bytes = chunk * n * 12
-            t_write = best(lambda: Path(tmp, "copy.bin").write_bytes(Path(tmp, "c.npz").read_bytes()), 1)
             print(f"GOAL chunked decode to a file keeps memory bounded: peak grew {grown / 1e6:.0f} MB = "
                   f"{grown / chunk_bytes:.1f} chunks of {chunk} frames for a {out_bytes / 1e9:.2f} GB output "
                   f"({'met' if grown < 6 * chunk_bytes + 64e6 else 'NOT met'}); decode {t_dec:.2f} s, decode + "
-                  f"write {t_both:.2f} s vs decode + a plain copy of the file {t_dec + t_write:.2f} s "
+                  f"write {t_both:.2f} s vs decode {t_dec:.2f} s + writing alone {t_write:.2f} s "
                   f"({'overlapped' if t_both < t_dec + t_write else 'NOT overlapped'})")
             fig.update(chunked_peak_bytes=grown, chunked_decode_s=t_dec, chunked_write_s=t_both)
         else:

@@ -138,8 +138,6 @@ def write(animation: Any, path: str | Path, *, compress: bool = False, **options
 
 
 def _write(it: Any, path: Path, compress: bool, total: int | None) -> list[Path]:
-    from ..animate.animation import Animation
-
     method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
     try:
         first = next(it)
@@ -160,26 +158,13 @@ def _write(it: Any, path: Path, compress: bool, total: int | None) -> list[Path]
                     direct = _open(zf, "points_000.npy")
                     m0 = first.meshes[0]
                     _header(direct, (total,) + m0.points.shape[1:], np.float32)
-                chunk: Animation | None = first
-                while chunk is not None:
-                    if len(chunk.meshes) != n_meshes:
-                        raise ExportError(f"{path}: animation chunks disagree on the number of meshes")
-                    frames.append(np.asarray(chunk.frame_numbers, np.int64))
-                    times.append(np.asarray(chunk.times, np.float64))
-                    written += chunk.n_frames
-                    for k, m in enumerate(chunk.meshes):
-                        data = np.ascontiguousarray(m.points, dtype=np.float32)
-                        if data.shape[1:] != first.meshes[k].points.shape[1:]:
-                            raise ExportError(f"{path}: mesh {k} changes its point count between chunks")
-                        if k == 0 and direct is not None:
-                            direct.write(memoryview(data).cast("B"))
-                        else:
-                            spool_files[k].write(memoryview(data).cast("B"))
-                    chunk = next(it, None)
+                try:
+                    written = _stream_points(path, it, first, n_meshes, direct, spool_files, frames, times)
+                finally:
+                    if direct is not None:
+                        direct.close()             # (an error above must not leave the member open)
                 if total is not None and written != total:
                     raise ExportError(f"{path}: expected {total} frames, got {written}")
-                if direct is not None:
-                    direct.close()
                 for k, m in enumerate(first.meshes):
                     if k == 0 and direct is not None:
                         continue
@@ -211,3 +196,27 @@ def read(path: str | Path) -> dict[str, np.ndarray]:
     """Load an NPZ written by :func:`write` into a dict of arrays (for tests and tools)."""
     with np.load(path, allow_pickle=False) as z:
         return {k: z[k] for k in z.files}
+
+
+def _stream_points(path: Path, it: Any, first: Any, n_meshes: int, direct: Any, spool_files: list,
+                   frames: list, times: list) -> int:
+    """Write every chunk's points (mesh 0 into the open member ``direct`` when there is one, the others into
+    their spool files), collecting frame numbers and times; returns the frames written."""
+    written = 0
+    chunk = first
+    while chunk is not None:
+        if len(chunk.meshes) != n_meshes:
+            raise ExportError(f"{path}: animation chunks disagree on the number of meshes")
+        frames.append(np.asarray(chunk.frame_numbers, np.int64))
+        times.append(np.asarray(chunk.times, np.float64))
+        written += chunk.n_frames
+        for k, m in enumerate(chunk.meshes):
+            data = np.ascontiguousarray(m.points, dtype=np.float32)
+            if data.shape[1:] != first.meshes[k].points.shape[1:]:
+                raise ExportError(f"{path}: mesh {k} changes its point count between chunks")
+            if k == 0 and direct is not None:
+                direct.write(memoryview(data).cast("B"))
+            else:
+                spool_files[k].write(memoryview(data).cast("B"))
+        chunk = next(it, None)
+    return written
