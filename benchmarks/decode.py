@@ -10,8 +10,9 @@ all 66 FAPs transmitted in every frame.
 * pooled batch decode (output pages recycled by the buffer pool) with ``backend="auto"`` (what the calibration
   chose, ``mpeg4fa bench --quick``), the kernel and numpy: goal ≤ 2 × the roofline; auto never slower than the
   slower backend;
-* the first decode of a fresh process (what a one-shot ``mpeg4fa decode`` runs; fresh output pages): goal ≤ 3 ×
-  the roofline; and the whole one-shot CLI (start-up, model, stream, decode, write) for the record;
+* the decode of a fresh process as a one-shot ``mpeg4fa decode`` runs it (chunks of 1024 frames; fresh output
+  pages for the first chunks, recycled after): goal ≤ 3 × the roofline; the whole stream as one fresh array, and
+  the whole one-shot CLI (start-up, model, stream, decode, write) for the record;
 * ``FaceModel.deform`` with all 66 FAPs on the DEFAULT model (20,711 vertices, 6 Transforms): goal < 1 ms;
 * chunked decode to an .npz file: peak memory (bounded by a few chunks, not the stream) and whether writing
   overlaps decoding (chunked write time < decode time + write time);
@@ -105,10 +106,17 @@ rng = np.random.default_rng(7)
 st = FapStream.empty({t}, 25.0)
 for f in range(3, 69):
     st.set_fap(f, rng.uniform(-450, 450, {t}).round())
+from mpeg4fa.animate import buffers, decode_iter
 decode(model, FapStream.empty(2), range_check="lenient")
 t0 = time.perf_counter()
+for c in decode_iter(model, st, chunk=1024, range_check="lenient", exact=False):   # what `mpeg4fa decode` runs
+    backend = c.meta["backend"]
+t_chunked = time.perf_counter() - t0
+del c
+buffers.release()
+t0 = time.perf_counter()
 a = decode(model, st, range_check="lenient", exact=False)
-print(time.perf_counter() - t0, a.meta["backend"])
+print(t_chunked, time.perf_counter() - t0, backend)
 """
 
 CHUNKED = """
@@ -222,11 +230,12 @@ def main() -> None:
     buffers.release()
     r = subprocess.run([sys.executable, "-c", FRESH.format(root=str(ROOT), n=args.vertices, t=args.frames)],
                        capture_output=True, text=True, timeout=600)
-    t_fresh = float(r.stdout.split()[0]) if r.returncode == 0 else float("nan")
+    t_fresh, t_whole = (float(x) for x in r.stdout.split()[:2]) if r.returncode == 0 else (float("nan"),) * 2
     ok_fresh = t_fresh / roof <= 3.0
-    print(f"GOAL first decode in a fresh process <= 3 x roofline: {t_fresh:.3f} s -> {t_fresh / roof:.2f} x "
-          f"({'met' if ok_fresh else 'NOT met'})")
-    fig["fresh_s"] = t_fresh
+    print(f"GOAL one-shot decode in a fresh process (chunks of 1024 frames, as `mpeg4fa decode` runs it) <= 3 x "
+          f"roofline: {t_fresh:.3f} s -> {t_fresh / roof:.2f} x ({'met' if ok_fresh else 'NOT met'}); the whole "
+          f"stream as one fresh {out_bytes / 1e9:.2f} GB array: {t_whole:.3f} s -> {t_whole / roof:.2f} x")
+    fig.update(fresh_chunked_s=t_fresh, fresh_whole_s=t_whole)
     with tempfile.TemporaryDirectory(dir="/dev/shm" if Path("/dev/shm").is_dir() else None) as tmp:
         from mpeg4fa.fap import write_fap
         from mpeg4fa.scene import save
