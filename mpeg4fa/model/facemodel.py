@@ -115,25 +115,16 @@ def triangulate(node: Node, n_points: int, source: str) -> tuple[np.ndarray, int
         i = int(bad[0])
         raise _pos_err(node, "coordIndex", f"coordIndex item {i + 1} = {int(ci[i])} is outside "
                        f"0..{n_points - 1}", source)
-    tris: list[np.ndarray] = []
-    degenerate = 0
-    ends = np.nonzero(ci == -1)[0].tolist()
-    start = 0
-    for end in ends + [ci.shape[0]]:
-        poly = ci[start:end]
-        start = end + 1
-        if poly.shape[0] == 0:
-            continue
-        if poly.shape[0] < 3:
-            degenerate += 1
-            continue
-        m = poly.shape[0] - 2
-        t = np.empty((m, 3), np.int64)
-        t[:, 0] = poly[0]
-        t[:, 1] = poly[1:-1]
-        t[:, 2] = poly[2:]
-        tris.append(t)
-    faces = np.concatenate(tris).astype(np.int32) if tris else np.zeros((0, 3), np.int32)
+    # vectorised fan triangulation, in polygon order: polygon k spans ci[start_k:end_k] (between the -1s)
+    ends = np.concatenate([np.flatnonzero(ci == -1), [ci.shape[0]]])
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    sizes = ends - starts
+    degenerate = int(np.count_nonzero((sizes > 0) & (sizes < 3)))
+    keep = sizes >= 3
+    n_tri = sizes[keep] - 2
+    first = np.repeat(starts[keep], n_tri)
+    local = np.arange(int(n_tri.sum())) - np.repeat(np.cumsum(n_tri) - n_tri, n_tri)
+    faces = np.stack([ci[first], ci[first + 1 + local], ci[first + 2 + local]], axis=1).astype(np.int32)
     if node.fields.get("ccw", True) is False:
         faces = faces[:, ::-1].copy()
     return faces, degenerate

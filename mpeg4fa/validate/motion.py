@@ -50,13 +50,19 @@ class _Probe:
                 self.lead[p.label] = int(np.argmin(np.einsum("ij,ij->i", d, d)))
         self.faces = [m.faces.astype(np.int64) + self.offsets[i] for i, m in enumerate(model.meshes)]
         self.scale = float(np.ptp(self.neutral, axis=0).max()) if len(self.neutral) else 1.0
-        # per mesh: the neutral face normals and their lengths (every FAP's MOT005 compares against them)
-        self.normals0 = [_tri_normals(self.neutral, f) for f in self.faces]
+        # per mesh: the neutral face normals and their lengths (every FAP's MOT005 compares against them), float32
+        # like the decoded points they are compared with
+        self.normals0 = [_tri_normals(self.neutral, f).astype(np.float32) for f in self.faces]
         self.areas0 = [np.sqrt(np.einsum("ij,ij->i", n, n)) for n in self.normals0]
+        self.last32 = self.neutral.astype(np.float32)       # the float32 points of the last deform
 
     def deform(self, values: dict) -> np.ndarray:
+        """(N, 3) float64 Face-frame points of all mesh instances for one frame (float32 in ``last32``)."""
         out = self.model.deform(values)
-        return np.concatenate([np.asarray(p, np.float64) for p in out]) if out else self.neutral
+        if not out:
+            return self.neutral
+        self.last32 = np.concatenate(out).astype(np.float32, copy=False)
+        return self.last32.astype(np.float64)
 
 
 def _tri_normals(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -151,7 +157,7 @@ def _check_faces(f, sign, amp, pts, delta, probe, col, pos) -> None:
             continue
         fc = faces[touched]
         n0, a0 = n0_all[touched], a0_all[touched]
-        n1 = _tri_normals(pts, fc)
+        n1 = _tri_normals(probe.last32, fc)
         a1 = np.sqrt(np.einsum("ij,ij->i", n1, n1))
         good = a0 > 0
         flipped += int(np.count_nonzero((np.einsum("ij,ij->i", n0, n1) < 0) & good))
