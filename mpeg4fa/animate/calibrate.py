@@ -1,12 +1,11 @@
 """Which batch backend ``backend="auto"`` runs: chosen by measurement on the machine, not by presence (issue 20).
 
 The first ``"auto"`` decode of enough frames on a machine (or :func:`calibrate`) times, on a problem of the
-decoder's shape (8192 vertices, 264 morph targets each moving the 10 % of the vertices nearest a random centre,
-192 frames into one pre-touched output), the numpy GEMM path and the compiled kernel's widest variant for this
-CPU with and without streaming stores (and the baseline variant where it is the only one), interleaved, up to
-three times each (a candidate more than twice as slow as the fastest is not repeated: it cannot win), and keeps
-the fastest.  The result is cached as
-JSON under the user cache directory (``$MPEG4FA_CACHE_DIR``, else ``$XDG_CACHE_HOME/mpeg4fa``, else
+decoder's shape (8192 vertices on a row-major grid, 264 morph targets each moving the 10 % of the vertices nearest
+a random centre, 192 frames into one pre-touched output), the numpy GEMM path and the compiled kernel's widest
+variant for this CPU with and without streaming stores, interleaved, up to three times each (a candidate more
+than twice as slow as the fastest is not repeated: it cannot win), and keeps the fastest.  The result is cached
+as JSON under the user cache directory (``$MPEG4FA_CACHE_DIR``, else ``$XDG_CACHE_HOME/mpeg4fa``, else
 ``~/.cache/mpeg4fa``), keyed by the CPU (model, flags, caches), the package version and the kernel version, so
 it is measured once per machine and package version; ``calibrate(force=True)`` (``mpeg4fa bench --quick
 --recalibrate``) measures again.  ``MPEG4FA_CALIBRATE=0`` skips measuring: then "auto" is the kernel's widest
@@ -90,11 +89,10 @@ def _problem(seed: int = 20) -> tuple[SimpleNamespace, np.ndarray, np.ndarray]:
 
     n, n_t, t = PROBLEM
     rng = np.random.default_rng(seed)
-    # points on a sphere in a spatially coherent order (as meshes are): sorted by longitude band, then latitude
-    lon, lat = rng.uniform(-np.pi, np.pi, n), np.arcsin(rng.uniform(-1, 1, n))
-    order = np.lexsort((lat, np.floor((lon + np.pi) / (2 * np.pi) * 64)))
-    lon, lat = lon[order], lat[order]
-    pts = np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], 1)
+    # a row-major grid (vertex order with the spatial locality meshes have; what benchmarks/decode.py uses)
+    side = int(np.sqrt(n))
+    gy, gx = np.divmod(np.arange(n), side)
+    pts = np.stack([gx / side, gy / side, np.zeros(n)], 1)
     k = max(1, n // 10)
     indices, disp = [], []
     for j in range(n_t):
