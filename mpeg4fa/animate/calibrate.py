@@ -40,6 +40,16 @@ _lock = threading.Lock()
 _choice: dict[str, Any] | None = None
 
 
+def _reset_in_child() -> None:
+    """After fork: a fresh lock (another thread may have held the parent's while measuring)."""
+    global _lock
+    _lock = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_reset_in_child)
+
+
 def cpu_info() -> dict[str, Any]:
     """The CPU the choice holds for: {"model", "flags" (the SIMD ones: sse4_2, avx, avx2, fma, avx512*),
     "caches" (bytes: L1d, L2 per core, L3), "cpus" (usable)}."""
