@@ -285,7 +285,7 @@ def _fast_convert(body: str, is_int: bool) -> np.ndarray | None:
         body = body.replace(",", " ")
     if not body.strip():
         return np.zeros(0, dtype=np.int64 if is_int else np.float64)
-    if len(body) > MAX_NUMBER_CHARS and max(map(len, body.split())) > MAX_NUMBER_CHARS:
+    if len(body) > MAX_NUMBER_CHARS and _longest_token(body) > MAX_NUMBER_CHARS:
         return None                      # the slow path refuses the over-long token at its position
     try:
         with warnings.catch_warnings():
@@ -303,6 +303,17 @@ def _fast_convert(body: str, is_int: bool) -> np.ndarray | None:
     elif not np.isfinite(arr).all():
         return None
     return arr
+
+
+def _longest_token(body: str) -> int:
+    """An upper bound of the longest token's length in ``body`` (commas already spaces): the longest run of
+    UTF-8 bytes above 32 (a non-ASCII character counts its bytes; a control character, which the number reader
+    refuses anyway, separates), found with numpy in one pass instead of splitting into strings."""
+    b = np.frombuffer(body.encode("utf-8", "surrogatepass"), np.uint8)
+    cuts = np.flatnonzero(b <= 32)
+    if not cuts.size:
+        return int(b.size)
+    return int(max(cuts[0], b.size - 1 - cuts[-1], int(np.diff(cuts).max()) - 1 if cuts.size > 1 else 0))
 
 
 #: a token longer than MAX_NUMBER_CHARS (the look-behind anchors it at a token start: linear time)

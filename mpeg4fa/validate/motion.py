@@ -151,12 +151,16 @@ def _check_faces(f, sign, amp, pts, delta, probe, col, pos) -> None:
     eps = 1e-9 * probe.scale
     moved = np.einsum("ij,ij->i", delta, delta) > eps * eps
     flipped = degenerate = 0
-    for faces, n0_all, a0_all in zip(probe.faces, probe.normals0, probe.areas0):
-        touched = moved[faces].any(axis=1)
-        if not touched.any():
+    for i, (faces, n0_all, a0_all) in enumerate(zip(probe.faces, probe.normals0, probe.areas0)):
+        part = moved[probe.offsets[i]:probe.offsets[i + 1]]
+        if not part.any():
             continue
-        fc = faces[touched]
-        n0, a0 = n0_all[touched], a0_all[touched]
+        if part.all():                      # the whole mesh moved (a head rotation): every face, no mask
+            fc, n0, a0 = faces, n0_all, a0_all
+        else:
+            touched = moved[faces].any(axis=1)
+            fc = faces[touched]
+            n0, a0 = n0_all[touched], a0_all[touched]
         n1 = _tri_normals(probe.last32, fc)
         a1 = np.sqrt(np.einsum("ij,ij->i", n1, n1))
         good = a0 > 0
