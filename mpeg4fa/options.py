@@ -193,7 +193,8 @@ _TABLE: tuple[Option, ...] = (
            "GPAC's BIFS: FAP/FDP field-name aliases refused (D17), nodes outside their BIFS node type are errors "
            "(D18).", "--strict-bifs", ("scene", "model", "decode"), values_doc="`False` \\| `True`"),
     Option("backend", "", "choice", "auto",
-           "Batch geometry: the compiled kernel (auto: when built) or numpy GEMMs; same results.", "--backend",
+           "Batch geometry: the compiled kernel or numpy GEMMs, same results (auto: the faster of the two on "
+           "this machine, measured once and cached; mpeg4fa bench --quick says which and why).", "--backend",
            ("decode",), ("auto", "kernel", "numpy"), values_doc='`"auto"` \\| `"kernel"` \\| `"numpy"`'),
 )
 

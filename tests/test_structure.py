@@ -33,15 +33,9 @@ MAX_LINES = 600
 
 # Temporary allow-lists: the edges (importer, imported module or package) whose cycles are being removed on
 # other branches of issue #17.  The lead deletes these entries when merging those branches.
-ALLOWED_EDGES: dict[tuple[str, str], str] = {
-    # the "speed" helper removes the import from model to animate (FaceModel immutable, animate owns the cache)
-    ("mpeg4fa.model.facemodel", "mpeg4fa.animate"): "speed",
-}
+ALLOWED_EDGES: dict[tuple[str, str], str] = {}   # (importer, imported) -> why; empty: no cycle is allowed
 # modules allowed past MAX_LINES until those branches split them (same helpers); paths relative to mpeg4fa/
-ALLOWED_LONG: dict[str, str] = {
-    "animate/*": "speed",
-    "model/facemodel.py": "speed",
-}
+ALLOWED_LONG: dict[str, str] = {}   # path under mpeg4fa/ (or "dir/*") -> why; empty: no module is allowed 600+
 
 
 # ------------------------------------------------------------------------------------------------------------

@@ -47,9 +47,8 @@ def conformance(directory: str | None, decoder: str | None, select: str | None, 
         from rich.table import Table
 
         table = Table(title=f"conformance: {decoder or 'mpeg4fa (in-process)'}")
-        for col, just in (("case", "left"), ("clause", "left"), ("result", "left"), ("max error", "right"),
-                          ("note", "left")):
-            table.add_column(col, justify=just, overflow="fold")
+        for col in ("case", "clause", "result", "max error", "note"):
+            table.add_column(col, justify="right" if col == "max error" else "left", overflow="fold")
         style = {"pass": "green", "fail": "red", "error": "magenta"}
         for r in results:
             if failures_only and r.ok:

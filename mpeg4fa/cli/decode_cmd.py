@@ -75,6 +75,7 @@ def decode(stream, model_path, output, fmt, decoding, chunk, no_exact, rig, rig_
     backend = opts["backend"]
     read_opts = decoding.stream()
     diags = []
+    ran: dict = {}          # what the decoder ran (issue 20): backend, kernel variant, streaming stores
     streaming = (stream is not None and fmt_entry.name == "npz" and opts["unmasked"] != "interpolate"
                  and opts["mirror"] is False)
     fap_stream = None
@@ -97,6 +98,7 @@ def decode(stream, model_path, output, fmt, decoding, chunk, no_exact, rig, rig_
         def chunks():
             for piece in decode_iter(model, source, chunk=chunk, exact=not no_exact, **opts):
                 diags.extend(piece.warnings)
+                ran.update({k: v for k, v in piece.meta.items() if k.startswith(("backend", "kernel_"))})
                 yield piece
 
         files = write(progress(chunks(), n_chunks, "decode", enabled=show_progress), output,
@@ -106,6 +108,7 @@ def decode(stream, model_path, output, fmt, decoding, chunk, no_exact, rig, rig_
     else:
         anim = decode_all(model, fap_stream, **opts)
         diags.extend(anim.warnings)
+        ran.update({k: v for k, v in anim.meta.items() if k.startswith(("backend", "kernel_"))})
         summary = export_animation(anim, Path(output), format_=fmt_entry.name, bake=bake, max_targets=max_targets,
                                    usd_skel=usd_skel, audio=audio, meters_per_unit=meters_per_unit,
                                    show_progress=show_progress, diagnostics=diags)
@@ -117,9 +120,7 @@ def decode(stream, model_path, output, fmt, decoding, chunk, no_exact, rig, rig_
             if text not in seen:
                 seen.add(text)
                 click.echo(text, err=True)
-    from ..animate import kernel as _kernel
-
-    summary["backend"] = _kernel.resolve(backend)
+    summary.update(ran or {"backend": backend})
     if as_json:
         echo_json({**summary, "frames": None if fap_stream is None and stream is not None else
                    (fap_stream.n_frames if fap_stream is not None else 1),

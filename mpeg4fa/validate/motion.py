@@ -39,24 +39,42 @@ class _Probe:
         self.sizes = [len(p) for p in neutral]
         self.offsets = np.cumsum([0] + self.sizes)
         self.neutral = np.concatenate(neutral) if neutral else np.zeros((0, 3))
-        from scipy.spatial import cKDTree
-
-        self.tree = cKDTree(self.neutral) if len(self.neutral) else None
         fp = model.feature_points
         self.lead: dict[str, int] = {}
-        for p in spec.feature_points():
-            if model.fp_present[p.fdp_index] and self.tree is not None:
-                self.lead[p.label] = int(self.tree.query(fp[p.fdp_index])[1])
+        have = [p for p in spec.feature_points() if model.fp_present[p.fdp_index]] if len(self.neutral) else []
+        if have:
+            # the nearest vertex of each feature point (exact distances; no k-d tree to build or import for ~80
+            # queries)
+            for p in have:
+                d = self.neutral - fp[p.fdp_index]
+                self.lead[p.label] = int(np.argmin(np.einsum("ij,ij->i", d, d)))
         self.faces = [m.faces.astype(np.int64) + self.offsets[i] for i, m in enumerate(model.meshes)]
         self.scale = float(np.ptp(self.neutral, axis=0).max()) if len(self.neutral) else 1.0
+        # per mesh: the neutral face normals and their lengths (every FAP's MOT005 compares against them), float32
+        # like the decoded points they are compared with
+        self.normals0 = [_tri_normals(self.neutral, f).astype(np.float32) for f in self.faces]
+        self.areas0 = [np.sqrt(np.einsum("ij,ij->i", n, n)) for n in self.normals0]
+        self.last32 = self.neutral.astype(np.float32)       # the float32 points of the last deform
 
     def deform(self, values: dict) -> np.ndarray:
+        """(N, 3) float64 Face-frame points of all mesh instances for one frame (float32 in ``last32``)."""
         out = self.model.deform(values)
-        return np.concatenate([np.asarray(p, np.float64) for p in out]) if out else self.neutral
+        if not out:
+            return self.neutral
+        self.last32 = np.concatenate(out).astype(np.float32, copy=False)
+        return self.last32.astype(np.float64)
 
 
 def _tri_normals(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    return np.cross(points[faces[:, 1]] - points[faces[:, 0]], points[faces[:, 2]] - points[faces[:, 0]])
+    """(F, 3) unnormalised normals (e1 × e2) of the triangles ``faces`` (F, 3) of ``points`` (N, 3)."""
+    p0 = points[faces[:, 0]]
+    e1 = points[faces[:, 1]] - p0
+    e2 = points[faces[:, 2]] - p0
+    out = np.empty_like(e1)
+    out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+    out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+    out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    return out
 
 
 def check_motion(model, col: Collector) -> None:
@@ -130,17 +148,21 @@ def _check_direction(f, sign, amp, unit, delta, probe, col, pos) -> None:
 
 
 def _check_faces(f, sign, amp, pts, delta, probe, col, pos) -> None:
-    moved = np.linalg.norm(delta, axis=1) > 1e-9 * probe.scale
+    eps = 1e-9 * probe.scale
+    moved = np.einsum("ij,ij->i", delta, delta) > eps * eps
     flipped = degenerate = 0
-    for faces in probe.faces:
-        touched = moved[faces].any(axis=1)
-        if not touched.any():
+    for i, (faces, n0_all, a0_all) in enumerate(zip(probe.faces, probe.normals0, probe.areas0)):
+        part = moved[probe.offsets[i]:probe.offsets[i + 1]]
+        if not part.any():
             continue
-        fc = faces[touched]
-        n0 = _tri_normals(probe.neutral, fc)
-        n1 = _tri_normals(pts, fc)
-        a0 = np.linalg.norm(n0, axis=1)
-        a1 = np.linalg.norm(n1, axis=1)
+        if part.all():                      # the whole mesh moved (a head rotation): every face, no mask
+            fc, n0, a0 = faces, n0_all, a0_all
+        else:
+            touched = moved[faces].any(axis=1)
+            fc = faces[touched]
+            n0, a0 = n0_all[touched], a0_all[touched]
+        n1 = _tri_normals(probe.last32, fc)
+        a1 = np.sqrt(np.einsum("ij,ij->i", n1, n1))
         good = a0 > 0
         flipped += int(np.count_nonzero((np.einsum("ij,ij->i", n0, n1) < 0) & good))
         degenerate += int(np.count_nonzero((a1 < 1e-4 * a0) & good))
