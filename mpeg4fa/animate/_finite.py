@@ -44,14 +44,15 @@ def check_finite(anim: Animation, source: str, record_lines: np.ndarray | None, 
         for name in ("translation", "rotation", "scale"):
             v = np.asarray(getattr(tr, name))
             if v.ndim and not np.isfinite(v).all():
-                rows = np.flatnonzero(~np.isfinite(v.reshape(v.shape[0], -1)).all(axis=1)) if v.ndim > 1 else [0]
+                rows = (np.flatnonzero(~np.isfinite(v.reshape(v.shape[0], -1)).all(axis=1)) if v.ndim > 1
+                        else np.zeros(1, np.int64))
                 if len(rows) and (bad_frame is None or rows[0] < bad_frame):
                     bad_frame, what = int(rows[0]), f"the {name} of Transform {tr.name}"
     if bad_frame is None:
         return
     frame = int(anim.frame_numbers[bad_frame]) if anim.frame_numbers.size > bad_frame else bad_frame
-    line = int(record_lines[bad_frame]) if record_lines is not None and len(record_lines) > bad_frame else 0
-    line = line or None                                   # 0: a stream made in code
+    rec = int(record_lines[bad_frame]) if record_lines is not None and len(record_lines) > bad_frame else 0
+    line = rec or None                                    # 0: a stream made in code
     raise ValidationError(f"frame {frame}: {what} leave the float32 range (the FAP values are too large for "
                           f"this model's tables; D10: no non-finite number)", source, line,
                           1 if line is not None else None)

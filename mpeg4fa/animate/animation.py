@@ -74,7 +74,7 @@ class DeformedCoord:
 
     def __repr__(self) -> str:
         return (f"DeformedCoord(neutral={self.neutral.shape}, targets={len(self.targets)}, "
-                f"weights={'lazy' if self._weights is None and self._weights_fn else np.shape(self._weights)})")
+                f"weights={'lazy' if self._weights is None and self._weights_fn else np.shape(self._weights) if self._weights is not None else None})")
 
 
 @dataclass(eq=False)

@@ -63,7 +63,7 @@ class _Lease:
     __slots__ = ("raw", "__array_interface__", "__weakref__")
 
     def __init__(self, raw: np.ndarray, shape: tuple[int, ...], dtype: np.dtype) -> None:
-        self.raw = raw
+        self.raw: np.ndarray | None = raw
         self.__array_interface__ = {"shape": shape, "typestr": dtype.str, "data": (raw.ctypes.data, False),
                                     "strides": None, "version": 3}
 

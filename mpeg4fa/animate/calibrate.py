@@ -53,7 +53,7 @@ if hasattr(os, "register_at_fork"):
 def cpu_info() -> dict[str, Any]:
     """The CPU the choice holds for: {"model", "flags" (the SIMD ones: sse4_2, avx, avx2, fma, avx512*),
     "caches" (bytes: L1d, L2 per core, L3), "cpus" (usable)}."""
-    model, flags = platform.processor() or "unknown CPU", []
+    model, flags = platform.processor() or "unknown CPU", list[str]()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name") and model in ("unknown CPU", platform.processor()):
@@ -125,7 +125,7 @@ def _problem(seed: int = 20) -> tuple[SimpleNamespace, np.ndarray, np.ndarray]:
     return cp, amp, out
 
 
-def _numpy_runner(cp: SimpleNamespace, amp: np.ndarray, out: np.ndarray):
+def _numpy_runner(cp: Any, amp: np.ndarray, out: np.ndarray):   # cp: a _CoordPlan-like namespace
     from .plan import _blocks, fill_points
 
     blocks = _blocks(cp, np.eye(3), cp.neutral.astype(np.float32))
@@ -172,7 +172,7 @@ def measure(repeat: int = 3) -> dict[str, Any]:
             times[name].append(time.perf_counter() - t0)
     best = {name: min(ts) for name, ts in times.items()}
     # noise: how far the repeats of the fastest candidate spread above its best (the margin the choice has)
-    fastest = min(best, key=best.get)
+    fastest = min(best, key=lambda name: best[name])
     spread = {name: (float(np.median(ts)) - best[name]) / best[name] for name, ts in times.items()}
     backend, variant, stream = "numpy", None, False
     if fastest.startswith("kernel/"):

@@ -9,7 +9,7 @@ streams into channel amplitudes, collects the diagnostics and yields :class:`Ani
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 import numpy as np
@@ -109,7 +109,7 @@ def prepare(model: FaceModel, stream: FapStream, opts: dict[str, Any]) -> tuple[
     low = _val.fill(stream.mask, stream.values, stream.frame_numbers, opts["unmasked"])
     low[:, :2] = 0.0
     if opts["mirror"] is not False:
-        low = _val.mirror(low, stream.mask.any(axis=0), opts["mirror"])
+        low = _val.mirror(low, np.asarray(stream.mask.any(axis=0)), opts["mirror"])
     vis = _val.fill_categorical(stream.mask[:, 0], np.asarray(stream.viseme), opts["unmasked"])
     expr = _val.fill_categorical(stream.mask[:, 1], np.asarray(stream.expression), opts["unmasked"])
     amp = _val.amplitudes(low, vis, expr, opts["highlevel_amplitude"])
@@ -298,6 +298,11 @@ def concat_streams(parts: list[FapStream]) -> FapStream:
                      source=p0.source, record_lines=rl, warnings=[w for p in parts for w in p.warnings])
 
 
+def _joined_weights(parts: list[DeformedCoord]) -> Callable[[], np.ndarray]:
+    """The weights (T, K) of chunks' coordinates joined along time, computed when first read."""
+    return lambda: np.concatenate([p.weights for p in parts])
+
+
 def concat_animations(chunks: list[Animation]) -> Animation:
     """Join Animation chunks from :func:`decode_iter` into one."""
     a0 = chunks[0]
@@ -307,8 +312,7 @@ def concat_animations(chunks: list[Animation]) -> Animation:
     # the joined weights are computed when first read, from the chunks' coordinates only (not the chunks:
     # their points are copied above and must not be kept alive)
     coords = [DeformedCoord(neutral=dc.neutral, targets=dc.targets,
-                            weights_fn=lambda parts=[c.coords[i] for c in chunks]:
-                            np.concatenate([p.weights for p in parts]))
+                            weights_fn=_joined_weights([c.coords[i] for c in chunks]))
               for i, dc in enumerate(a0.coords)]
     tracks = [TransformTrack(name=tr.name, parent=tr.parent, center=tr.center, scale_orientation=tr.scale_orientation,
                              translation=np.concatenate([c.transforms[i].translation for c in chunks]),
@@ -357,10 +361,10 @@ def _frame_amplitudes(fap_values: Any, highlevel_amplitude: str) -> np.ndarray:
         f = k if type(k) is int and 3 <= k <= 68 else spec.fap(k).id
         if f < 3:
             raise ValidationError(f"FAP {f} takes the 'viseme'/'expression' key, not a number (D5)")
-        x = float(v)
-        if not np.isfinite(x):
+        val = float(v)
+        if not np.isfinite(val):
             raise ValidationError(f"FAP {f} ({spec.FAP_NAMES[f]}) value '{v}' is not a finite number (D10)")
-        row[f - 1] = x
+        row[f - 1] = val
     return a
 
 

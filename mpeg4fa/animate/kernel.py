@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -249,7 +250,7 @@ class KernelData:
     every FaceDefMesh interval that moves it, with D rotated by the instance's static linear part ``lin`` (3, 3)
     and the neutral points (N, 3) already in the instance's output frame (D9)."""
 
-    def __init__(self, indices: list[np.ndarray], disp: list[np.ndarray], lin: np.ndarray,
+    def __init__(self, indices: Sequence[np.ndarray], disp: Sequence[np.ndarray], lin: np.ndarray,
                  neutral: np.ndarray, weight_params: dict[str, np.ndarray] | None = None) -> None:
         n = neutral.shape[0]
         # per target, for mpeg4fa_fill_amp: channels (ch1 −1: none), borders (±inf outer under "extrapolate"),

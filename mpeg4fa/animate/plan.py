@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import threading
 import weakref
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -241,14 +241,16 @@ class _Plan:
         use_kernel = _kernel.resolve(backend, amp.shape[0]) == "kernel"
         model = self.model
         t = amp.shape[0]
-        fields = self.transform_fields(amp, frame_numbers, diags)
+        # every Transform's fields (only=None: none is left out)
+        fields = cast("list[tuple[np.ndarray, np.ndarray, np.ndarray]]", self.transform_fields(amp, frame_numbers, diags))
         # the kernel computes its weights itself (per block, in its threads); the exact form's float64
         # weights are then computed when first read (DeformedCoord.weights)
         weights: list[np.ndarray | None] = [None] * len(self.coords)
         w32: list[np.ndarray | None] = [None] * len(self.coords)
         if not use_kernel:
-            weights = [cp.lengths(amp) if cp.n_t else np.zeros((t, 0)) for cp in self.coords]
-            w32 = [(w * cp.scale).astype(np.float32) for w, cp in zip(weights, self.coords)]
+            lengths = [cp.lengths(amp) if cp.n_t else np.zeros((t, 0)) for cp in self.coords]
+            weights = list(lengths)
+            w32 = [(w * cp.scale).astype(np.float32) for w, cp in zip(lengths, self.coords)]
         affines: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
         def chain_affine(chain: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -281,7 +283,7 @@ class _Plan:
                     if not d["animated"]:
                         finite.add(mi)
             else:
-                self._fill_points(pts.reshape(t, 3 * n), w32[m.coord], self.blocks(mi))
+                self._fill_points(pts.reshape(t, 3 * n), cast(np.ndarray, w32[m.coord]), self.blocks(mi))
             if d["animated"]:
                 lin, off = chain_affine(m.chain)
                 _apply_affine(pts, lin, off)

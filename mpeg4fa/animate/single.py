@@ -149,8 +149,9 @@ class FramePlan:
                     tr = model.transforms[k]
                     fields = _scalar_fields(neutral, ops, row)
                     done[key] = None if fields is None else _trs_scalar(fields, tr.center, tr.scale_orientation)
-                if done[key] is not None:
-                    moved[k] = done[key]
+                trs = done[key]
+                if trs is not None:
+                    moved[k] = trs
             chains: dict[tuple[int, ...], np.ndarray | None] = {(): None}
             out: list[np.ndarray] = []
             used: set[int] = set()

@@ -100,7 +100,7 @@ class FapStream:
         out.warnings = list(self.warnings)
         return out
 
-    def set_fap(self, fap_id: int, values: np.ndarray | float, frames: slice | np.ndarray = slice(None)) -> None:
+    def set_fap(self, fap_id: int, values: np.ndarray | float, frames: slice | np.ndarray | int = slice(None)) -> None:
         """Set low-level FAP ``fap_id`` (3..68) and its mask bit on ``frames``."""
         if not 3 <= fap_id <= 68:
             raise ValueError(f"set_fap takes FAP 3..68, not {fap_id}")

@@ -168,7 +168,7 @@ def mesh_target(fdm: Node, source: str) -> Node:
         what = "NULL" if target is None else f"a {target.type}"
         raise _pos_err(fdm, "faceSceneGraphNode", f"FaceDefMesh.faceSceneGraphNode is {what}; it must be a Shape "
                        "whose geometry is an IndexedFaceSet, or that IndexedFaceSet (D2, D18)", source)
-    if ifs.fields.get("coord") is None:
+    if ifs is None or ifs.fields.get("coord") is None:     # (ifs is a node here: the branches above raise)
         raise _pos_err(fdm, "faceSceneGraphNode", "FaceDefMesh.faceSceneGraphNode is an IndexedFaceSet without "
                        "coord (D2)" if ifs is target else "FaceDefMesh.faceSceneGraphNode is a Shape whose "
                        "IndexedFaceSet has no coord (D2, D18)", source)
@@ -272,11 +272,9 @@ class FaceModel:
                                   " (D2)")
         if fit not in ("ignore", "error"):
             raise ValidationError(f"fit must be 'ignore' or 'error', not {fit!r} (D8; 'evaluate' is reserved)")
-        try:
-            from ..scene import expand_protos  # type: ignore[attr-defined]
-        except ImportError:
-            expand_protos = None
-        if expand_protos is not None and getattr(scene, "protos", None):
+        from ..scene import expand_protos
+
+        if getattr(scene, "protos", None):
             _budget.check_expansion(scene, limits or default_limits())
             scene = expand_protos(scene)
         src = scene.source
@@ -294,7 +292,7 @@ class FaceModel:
         fdp = face_node.fields.get("fdp")
         pts, present, fpc = _fapu.feature_points_from_fdp(fdp, src)
         if fapu is not None:
-            fapu_vals, fapu_errs, explicit = _fapu.explicit_fapu(fapu), {}, True
+            fapu_vals, fapu_errs, explicit = _fapu.explicit_fapu(fapu), dict[str, ValidationError](), True
         else:
             fapu_vals, fapu_errs = _fapu.fapu_from_points(pts, present, fpc, src)
             explicit = False
@@ -480,8 +478,8 @@ class FaceModel:
                                    "reachable from fdp.faceSceneGraph (D4, D9)", src)
                 kind, axis, angle, vec = _tab.compile_transform_entry(fdt, src)
                 info.n_transform += 1
-                for slot, ch in enumerate(channels):
-                    self.ops.append(_tab.TransformOp(target, info.index, ei, fap_id, info.select, slot, ch, kind,
+                for slot, chan in enumerate(channels):
+                    self.ops.append(_tab.TransformOp(target, info.index, ei, fap_id, info.select, slot, chan, kind,
                                                      axis, angle, vec))
         self.targets = [b.build() for b in builders]
         self.ops.sort(key=lambda op: op.order_key)
