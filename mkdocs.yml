@@ -32,6 +32,7 @@ nav:
   - Web player: web.md
   - Batch and Dask: batch.md
   - FBA bitstream: fba.md
+  - PFAP streaming: pfap.md
   - Limits and hostile input: limits.md
   - Performance: performance.md
   - Testing: testing.md

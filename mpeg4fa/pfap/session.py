@@ -15,6 +15,9 @@ from .packet import FapDesc, Packet, PfapError, PhonemeDesc, RecoveredFap, RtpHe
 
 #: a complete-recovery correction moves a FAP to the state it announces over this many ms (smooth)
 CORRECTION_MS = 200
+#: a packet whose timestamp lies further than this (ms) outside the span of those received is dropped as
+#: absurd (``bad_timestamp``): a sender's consecutive packets are seconds apart
+MAX_JUMP_MS = 60_000
 
 
 @dataclass(frozen=True)
@@ -87,7 +90,8 @@ def packetize(script: Script, window_ms: int = 1000, depth: int = 1, complete_ev
     its window and the FAP events that start between its timestamp and the next packet's), FAP events
     quantised to the descriptor's grid (delay 10 ms, transition 20 ms, at most 1260 ms); every
     ``complete_every``-th packet (0: never) carries complete recovery, the others dynamic recovery of the
-    previous ``depth`` packets (0: none): with ``recover="expressions"`` only the descriptors of FAPs 69..74 (the
+    previous ``depth`` packets (0: none); with complete recovery on, a last packet at the end of the content
+    carries the final state.  Dynamic recovery: with ``recover="expressions"`` only the descriptors of FAPs 69..74 (the
     state that lasts; gestures return to neutral by themselves), with ``"all"`` every one.  SSRC, first sequence number and first timestamp are random
     (RFC 3550 §5.1) unless given."""
     rng = rng or random.Random()
@@ -114,6 +118,8 @@ def packetize(script: Script, window_ms: int = 1000, depth: int = 1, complete_ev
     packets: list[Packet] = []
     sent: list[list[tuple[int, FapEvent]]] = []   # per packet: (quantised start, event)
     pi = ei = 0
+    if complete_every:          # the session ends with the complete state, at the content's end
+        starts.append(max(starts[-1] + 1, script.duration_ms, ph_end))
     for k, ts in enumerate(starts):
         nxt = starts[k + 1] if k + 1 < len(starts) else None
         mine: list[PhonemeEvent] = []
@@ -137,7 +143,7 @@ def packetize(script: Script, window_ms: int = 1000, depth: int = 1, complete_ev
             descs.append(_fap_desc(evs[j], ts, quantised))
             j += 1
         rec, d, dyn, comp = P.RECOVERY_NONE, 0, (), ()
-        if k > 0 and complete_every and k % complete_every == 0:
+        if k > 0 and complete_every and (k % complete_every == 0 or k == len(starts) - 1):
             rec = P.RECOVERY_COMPLETE
             comp = tuple(sorted((f, a) for f, a in _targets(e for q in sent for _, e in q).items() if a != 0))
         elif k > 0 and depth:
@@ -195,6 +201,7 @@ class Timeline:
         self.ssrc: int | None = None
         self.origin_ts: int | None = None
         self._hi: int | None = None          # highest extended sequence number
+        self._span: tuple[int, int] | None = None   # media times of the packets received
         self.received: set[int] = set()
         self.recovered: set[int] = set()
         self.phonemes_by_seq: dict[int, list[PhonemeEvent]] = {}
@@ -241,6 +248,11 @@ class Timeline:
         elif h.ssrc != self.ssrc:
             self.stats["foreign"] += 1
             return False
+        ts = self.media_ms(h.timestamp)
+        if self._span is not None and not self._span[0] - MAX_JUMP_MS <= ts <= self._span[1] + MAX_JUMP_MS:
+            self.stats["bad"] += 1
+            self.stats["bad_timestamp"] = self.stats.get("bad_timestamp", 0) + 1
+            return False
         seq = self._extend(h.seq)
         if seq in self.received:
             self.stats["duplicates"] += 1
@@ -249,7 +261,7 @@ class Timeline:
             self.first_seq = seq
         self.received.add(seq)
         self.stats["packets"] += 1
-        ts = self.media_ms(h.timestamp)
+        self._span = (min(ts, self._span[0]), max(ts, self._span[1])) if self._span else (ts, ts)
         phs: list[PhonemeEvent] = []
         evs: list[FapEvent] = []
         t = anchor = ts
