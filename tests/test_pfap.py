@@ -437,3 +437,68 @@ def test_cli_errors_are_one_line_exit_2(tmp_path):
     r = subprocess.run([CLI, "pfap", "recv", "--port", "9", "--serve", "127.0.0.1:8000", "--duration", "1"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "serve" in r.stderr
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.booleans(), min_size=17, max_size=17), st.randoms(use_true_random=False))
+def test_any_loss_pattern_keeps_phoneme_times_and_repairs_at_complete_packets(keep, rnd):
+    sc = _synthetic_script()
+    pk = packetize(sc, window_ms=500, depth=1, complete_every=4, ssrc=2, seq0=65530, ts0=2**32 - 3000)
+    ref = Timeline()
+    for p in pk:
+        ref.feed(encode(p))
+    got = [p for p, k in zip(pk, keep + [True] * len(pk)) if k]
+    rnd.shuffle(got)                   # any order
+    tl = Timeline()
+    for p in got:
+        tl.feed(encode(p))
+    if not got:
+        return
+    off = (tl.origin_ts - ref.origin_ts) & 0xFFFFFFFF
+    want = {(p.start_ms, p.phoneme) for p in ref.phonemes()}
+    assert all(((p.start_ms + off) & 0xFFFFFFFF, p.phoneme) in want for p in tl.phonemes())
+    for t, _, _ in tl.barriers:
+        assert tl.state(t) == ref.state((t + off) & 0xFFFFFFFF)
+
+
+def test_async_frames_from_a_sender():
+    import asyncio
+
+    sc = _synthetic_script()
+    pk = packetize(Script(sc.phonemes[:20], [e for e in sc.faps if e.start_ms < 1500], 1500), window_ms=500)
+
+    async def main():
+        with PfapReceiver(port=0, delay=0.05) as rx:
+            th = threading.Thread(target=send_packets, args=(pk, rx.address), kwargs={"lead": 0.3}, daemon=True)
+            th.start()
+            out = [(t, f) async for t, f in rx.aframes(idle=0.3, duration=10)]
+            th.join()
+            return out, rx.stats
+
+    frames, stats = asyncio.run(main())
+    assert stats["packets"] == len(pk) and stats["bad"] == 0
+    ts = [t for t, _ in frames]
+    assert ts == sorted(ts) and len(ts) >= 25
+    assert np.allclose(np.diff(ts), 1 / 25)
+    assert any(f.mask[1] for _, f in frames) and any(f.faps().get(48) for _, f in frames)
+    assert frames[0][1].to_json()["t"] == 0
+
+
+def test_cli_recv_stops_cleanly_on_ctrl_c(tmp_path):
+    import signal
+
+    port = _free_port()
+    out = tmp_path / "int.fap"
+    rx = subprocess.Popen([CLI, "pfap", "recv", "--port", str(port), "-o", str(out)],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(1.0)
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    pk = packetize(_synthetic_script(), window_ms=500)
+    for p in pk:
+        s.sendto(encode(p), ("127.0.0.1", port))
+    s.close()
+    time.sleep(0.5)
+    rx.send_signal(signal.SIGINT)
+    so, se = rx.communicate(timeout=60)
+    assert rx.returncode == 0, se
+    assert f"received {len(pk)} packets" in so and out.is_file()

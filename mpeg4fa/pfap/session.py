@@ -210,6 +210,7 @@ class Timeline:
         self.stats: dict[str, int] = {"packets": 0, "bytes": 0, "bad": 0, "duplicates": 0, "foreign": 0,
                                       "recovered_packets": 0, "complete": 0}
         self.version = 0                     # bumped whenever the content changes
+        self._cache: dict[str, tuple] = {}
         self.first_seq: int | None = None
         self.last_arrival: float | None = None
 
@@ -309,16 +310,25 @@ class Timeline:
         return self._hi - self.first_seq + 1 - len(self.received)
 
     def phonemes(self) -> list[PhonemeEvent]:
-        return sorted((p for s in sorted(self.phonemes_by_seq) for p in self.phonemes_by_seq[s]),
-                      key=lambda p: p.start_ms)
+        """Every phoneme received, in time order (cached until the content changes)."""
+        key = ("phonemes", self.version)
+        if self._cache.get("phonemes", (None,))[0] != key:
+            self._cache["phonemes"] = (key, sorted((p for s in sorted(self.phonemes_by_seq)
+                                                    for p in self.phonemes_by_seq[s]), key=lambda p: p.start_ms))
+        return self._cache["phonemes"][1]
 
     def timeline_items(self) -> list[tuple[int, int, int, object]]:
-        """Every FAP event and complete-recovery barrier as (time ms, 0 barrier / 1 event, order, item)."""
+        """Every FAP event and complete-recovery barrier as (time ms, 0 barrier / 1 event, order, item), in
+        that order (cached until the content changes)."""
+        key = ("items", self.version)
+        if self._cache.get("items", (None,))[0] == key:
+            return self._cache["items"][1]
         items: list[tuple[int, int, int, object]] = [(t, 0, s, st) for t, s, st in self.barriers]
         for s in sorted(self.events_by_seq):
             for i, e in enumerate(self.events_by_seq[s]):
                 items.append((e.start_ms, 1, s * 1024 + i, e))
         items.sort(key=lambda x: (x[0], x[1], x[2]))
+        self._cache["items"] = (key, items)
         return items
 
     def faps(self) -> list[int]:
