@@ -408,7 +408,7 @@ def test_cli_send_and_recv(tmp_path):
     out = tmp_path / "out.fap"
     rx = subprocess.Popen([CLI, "pfap", "recv", "--port", str(port), "-o", str(out), "--idle", "1", "--json"],
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.0)
+    assert rx.stderr.readline().startswith("listening on 127.0.0.1:")
     r = subprocess.run([CLI, "pfap", "send", "Hi there :-)", "--to", f"127.0.0.1:{port}", "--no-realtime"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
@@ -426,7 +426,7 @@ def test_cli_errors_are_one_line_exit_2(tmp_path):
     r = subprocess.run([CLI, "pfap", "send", "hello", "--to", "nowhere"], capture_output=True, text=True)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "error" in r.stderr
     out = tmp_path / "none.fap"
-    r = subprocess.run([CLI, "pfap", "recv", "--port", str(_free_port()), "-o", str(out), "--duration", "0.3"],
+    r = subprocess.run([CLI, "pfap", "recv", "--port", str(_free_port()), "-o", str(out), "--duration", "0.3", "-q"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.startswith(f"{out}: error: nothing written"), r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and not out.exists()
@@ -491,7 +491,7 @@ def test_cli_recv_stops_cleanly_on_ctrl_c(tmp_path):
     out = tmp_path / "int.fap"
     rx = subprocess.Popen([CLI, "pfap", "recv", "--port", str(port), "-o", str(out)],
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.0)
+    assert rx.stderr.readline().startswith("listening on 127.0.0.1:")
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     pk = packetize(_synthetic_script(), window_ms=500)
     for p in pk:

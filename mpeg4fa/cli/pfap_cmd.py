@@ -121,6 +121,8 @@ def recv(port, host, output, serve, fps, lang, duration, count, idle, payload_ty
     if output is None and duration is None and count is None and idle is None:
         raise click.UsageError("give -o/--output, or a stop condition (--duration, --count, --idle)")
     rx = PfapReceiver(host, port, fps=fps, lang=lang, payload_type=payload_type)
+    if not quiet:
+        click.echo(f"listening on {host}:{port}", err=True)   # stderr, flushed: the port is bound now
     try:
         try:
             rx.collect(duration=duration, count=count, idle=idle)
