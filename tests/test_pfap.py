@@ -188,7 +188,7 @@ def _synthetic_script() -> Script:
     for k in range(11):
         evs.append(FapEvent(300 + 700 * k, 69 + k % 6, rng.randint(20, 63), 300))
         evs.append(FapEvent(600 + 700 * k, 69 + (k + 3) % 6, 0, 400))
-        evs.append(FapEvent(350 + 700 * k, 48, rng.randint(-1800, 1800), 200, 1))
+        evs.append(FapEvent(350 + 700 * k, 48, 170 * rng.randint(-60, 60), 200, 1))   # steps of 170 AU
     return Script(phs, evs, t)
 
 

@@ -9,6 +9,7 @@ a phoneme id outside the mapping table, an absurd duration, bytes after the padd
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 from ..errors import ParseError
@@ -52,6 +53,19 @@ MAX_DEPTH = 15                               # 4 bits
 MAX_DYNAMIC, MAX_COMPLETE = 63, 72           # count fields: 6 and 7 bits
 
 
+def quant_step(fap: int) -> int:
+    """The unit of a FAP descriptor's amplitude: the FAP's quantisation step (``spec/faps.csv`` quant_step, the
+    FBA bitstream's with fap_quant 1; 1 for the expressions 69..74).  amplitude code × step = FAP units."""
+    return _steps()[fap] if fap <= LAST_LOWLEVEL else 1
+
+
+@functools.lru_cache(maxsize=1)
+def _steps() -> dict[int, int]:
+    from .. import spec
+
+    return {f.id: int(f.quant_step) for f in spec.faps() if f.id > 2}
+
+
 class PfapError(ParseError):
     """A malformed PFAP packet (``source:@BYTE: error: ...``); ``reason`` is a short key for the receiver's
     counters: truncated, version, payload_type, descriptor, recovery, phoneme, duration, stress, fap,
@@ -93,8 +107,8 @@ class PhonemeDesc:
 @dataclass(frozen=True)
 class FapDesc:
     """A FAP descriptor: ``fap`` 3..74 (7 bits; 69..74 = the expressions joy, sadness, anger, fear, disgust,
-    surprise), ``amplitude`` the target value (12-bit signed FAP units for 3..68, 0..63 intensity for
-    69..74), ``delay`` ×10 ms after its anchor (8 bits), ``transition`` ×20 ms to reach the target (6 bits),
+    surprise), ``amplitude`` the target value (12-bit signed, in the FAP's quantisation steps
+    (:func:`quant_step`) for 3..68; 0..63 intensity for 69..74), ``delay`` ×10 ms after its anchor (8 bits), ``transition`` ×20 ms to reach the target (6 bits),
     ``curve`` 0 step / 1 linear / 2 smooth (2 bits)."""
 
     fap: int

@@ -38,7 +38,8 @@ class PhonemeEvent:
 
 @dataclass(frozen=True)
 class FapEvent:
-    """FAP ``fap`` (3..74) starts at ``start_ms`` to move to ``amplitude`` over ``transition_ms`` along
+    """FAP ``fap`` (3..74) starts at ``start_ms`` to move to ``amplitude`` (FAP units; an expression's
+    intensity 0..63; sent in quantisation steps, :func:`~.packet.quant_step`) over ``transition_ms`` along
     ``curve`` (0 step, 1 linear, 2 smooth) and holds it until the next event of the same FAP."""
 
     start_ms: int
@@ -145,7 +146,8 @@ def packetize(script: Script, window_ms: int = 1000, depth: int = 1, complete_ev
         rec, d, dyn, comp = P.RECOVERY_NONE, 0, (), ()
         if k > 0 and complete_every and (k % complete_every == 0 or k == len(starts) - 1):
             rec = P.RECOVERY_COMPLETE
-            comp = tuple(sorted((f, a) for f, a in _targets(e for q in sent for _, e in q).items() if a != 0))
+            comp = tuple(sorted((f, a // P.quant_step(f)) for f, a in _targets(e for q in sent for _, e in q).items()
+                                if a != 0))
         elif k > 0 and depth:
             rec, d = P.RECOVERY_DYNAMIC, min(depth, k)
             entries = []
@@ -155,7 +157,8 @@ def packetize(script: Script, window_ms: int = 1000, depth: int = 1, complete_ev
                         continue
                     ago = ts - start
                     if 0 <= ago <= P.MAX_AGO_MS:
-                        entries.append(RecoveredFap(age, ago, e.fap, e.amplitude, e.transition_ms // 20, e.curve))
+                        entries.append(RecoveredFap(age, ago, e.fap, e.amplitude // P.quant_step(e.fap),
+                                                    e.transition_ms // P.TRANSITION_UNIT_MS, e.curve))
             dyn = tuple(entries[:P.MAX_DYNAMIC])
         header = RtpHeader((seq0 + k) & 0xFFFF, (ts0 + ts) & 0xFFFFFFFF, ssrc, payload_type, marker=k == 0)
         packets.append(Packet(header, tuple(descs), rec, d, dyn, comp))
@@ -167,10 +170,12 @@ def _fap_desc(ev: FapEvent, anchor: int, out: list[tuple[int, FapEvent]]) -> Fap
     delay = min(P.MAX_DELAY, max(0, (ev.start_ms - anchor) // P.DELAY_UNIT_MS))   # floor: stays in its packet
     trans = min(P.MAX_TRANSITION, max(0, round(ev.transition_ms / P.TRANSITION_UNIT_MS)))
     lo, hi = (0, P.EXPR_MAX) if ev.fap in P.EXPRESSION_FAPS else (P.AMP_MIN, P.AMP_MAX)
-    amp = int(min(hi, max(lo, int(ev.amplitude))))
+    step = P.quant_step(ev.fap)
+    code = int(min(hi, max(lo, round(ev.amplitude / step))))
+    amp = code * step
     start = anchor + delay * P.DELAY_UNIT_MS
     out.append((start, FapEvent(start, ev.fap, amp, trans * P.TRANSITION_UNIT_MS, ev.curve)))
-    return FapDesc(ev.fap, amp, delay, trans, ev.curve)
+    return FapDesc(ev.fap, code, delay, trans, ev.curve)
 
 
 def _targets(events) -> dict[int, int]:
@@ -272,7 +277,7 @@ class Timeline:
                 anchor = t
                 t += d.duration_ms
             else:
-                evs.append(FapEvent(anchor + d.delay * P.DELAY_UNIT_MS, d.fap, d.amplitude,
+                evs.append(FapEvent(anchor + d.delay * P.DELAY_UNIT_MS, d.fap, d.amplitude * P.quant_step(d.fap),
                                     d.transition * P.TRANSITION_UNIT_MS, d.curve))
         self.phonemes_by_seq[seq] = phs
         self.events_by_seq[seq] = evs        # the original replaces what recovery brought
@@ -283,14 +288,14 @@ class Timeline:
                 s = seq - e.age
                 if s in self.received or s in self.recovered:
                     continue
-                lost.setdefault(s, []).append(FapEvent(ts - e.ago_ms, e.fap, e.amplitude,
+                lost.setdefault(s, []).append(FapEvent(ts - e.ago_ms, e.fap, e.amplitude * P.quant_step(e.fap),
                                                        e.transition * P.TRANSITION_UNIT_MS, e.curve))
             for s, found in lost.items():
                 self.events_by_seq[s] = found
                 self.recovered.add(s)
                 self.stats["recovered_packets"] += 1
         elif pkt.recovery == P.RECOVERY_COMPLETE:
-            self.barriers.append((ts, seq, dict(pkt.complete)))
+            self.barriers.append((ts, seq, {f: a * P.quant_step(f) for f, a in pkt.complete}))
             self.barriers.sort(key=lambda b: (b[0], b[1]))
             self.stats["complete"] += 1
         self.version += 1

@@ -90,7 +90,7 @@ def prosody_events(pl, level: str = "lite") -> list[FapEvent]:
     if level == "none":
         return []
     out: list[FapEvent] = []
-    lim = 1860
+    lim = P.AMP_MAX * P.quant_step(48)      # 2047 steps of 170 AU: ±19.9°, beyond the personality's limits
 
     def amp(deg: float) -> int:
         return int(max(-lim, min(lim, round(deg * AU_PER_DEG))))
@@ -220,8 +220,8 @@ def _keyframes(fap: int, t_ms: np.ndarray, y: np.ndarray, tol: float) -> list[Fa
 
 
 def script_from_stream(stream, tolerance: float = 0.5) -> tuple[Script, list[str]]:
-    """(Script of a FapStream, notes on what PFAP does not carry).  Low-level values are rounded to integers;
-    a value outside −2048..2047 is a ValidationError naming the FAP and the frame."""
+    """(Script of a FapStream, notes on what PFAP does not carry).  Low-level values are rounded to the FAP's
+    quantisation step; a value beyond 2047 steps is a ValidationError naming the FAP and the frame."""
     from ..fap.stream import FapStream
 
     s: FapStream = stream
@@ -236,12 +236,15 @@ def script_from_stream(stream, tolerance: float = 0.5) -> tuple[Script, list[str
         m = s.mask[:, c]
         if not m.any():
             continue
-        y = np.where(m, np.rint(s.values[:, c].astype(np.float64)), 0.0)
+        step = P.quant_step(c + 1)
+        y = np.where(m, np.rint(s.values[:, c].astype(np.float64) / step), 0.0)
         bad = (y < P.AMP_MIN) | (y > P.AMP_MAX)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            raise ValidationError(f"FAP {c + 1} value {y[i]:g} at frame {int(s.frame_numbers[i])} is outside the "
-                                  f"PFAP amplitude range {P.AMP_MIN}..{P.AMP_MAX}", source=s.source)
+            raise ValidationError(f"FAP {c + 1} value {s.values[i, c]:g} at frame {int(s.frame_numbers[i])} is "
+                                  f"outside the PFAP amplitude range {P.AMP_MIN * step}..{P.AMP_MAX * step}",
+                                  source=s.source)
+        y = y * step
         faps += _keyframes(c + 1, t_ms, y, tolerance)
     if s.mask[:, 1].any():
         inten = np.zeros((7, s.n_frames))
