@@ -502,3 +502,29 @@ def test_cli_recv_stops_cleanly_on_ctrl_c(tmp_path):
     so, se = rx.communicate(timeout=60)
     assert rx.returncode == 0, se
     assert f"received {len(pk)} packets" in so and out.is_file()
+
+
+def test_recv_serve_hook_hands_the_receiver_to_mpeg4fa_serve(monkeypatch, tmp_path, capsys):
+    """The contract for ``mpeg4fa serve``: ``serve_receiver(rx, host, port, duration=, count=, idle=)``."""
+    import types
+
+    from mpeg4fa.cli import main
+
+    calls = {}
+
+    def serve_receiver(rx, host, port, duration=None, count=None, idle=None):
+        calls.update(host=host, port=port, duration=duration)
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.sendto(bytes.fromhex(EXAMPLE), rx.address)
+        s.close()
+        frames = list(rx.frames(idle=0.2, duration=5))
+        calls["frames"] = len(frames)
+
+    fake = types.ModuleType("mpeg4fa.serve")
+    fake.serve_receiver = serve_receiver
+    monkeypatch.setitem(sys.modules, "mpeg4fa.serve", fake)
+    out = tmp_path / "served.fap"
+    rc = main(["pfap", "recv", "--port", str(_free_port()), "--serve", "127.0.0.1:8765", "-o", str(out),
+               "--duration", "3", "-q"])
+    assert rc == 0 and out.is_file()
+    assert calls["host"] == "127.0.0.1" and calls["port"] == 8765 and calls["frames"] >= 7

@@ -85,6 +85,26 @@ def send(input_, to, lang, rate, prosody, prosody_seed, window_ms, depth, recove
                    f"phonemes, {len(script.faps)} FAP events, {rep.bit_rate:.0f} bit/s over {rep.media_s:.2f} s")
 
 
+#: the function of ``mpeg4fa serve`` that ``recv --serve`` calls: ``serve_receiver(rx, host, port, duration=,
+#: count=, idle=)`` streams ``rx.aframes()`` / ``rx.frames()`` to the pages and returns when a stop condition
+#: holds (or on KeyboardInterrupt); ``rx`` keeps everything it received for ``-o``.
+SERVE_HOOK = ("mpeg4fa.serve", "serve_receiver")
+
+
+def _serve_hook():
+    import importlib
+
+    mod_name, attr = SERVE_HOOK
+    try:
+        mod = importlib.import_module(mod_name)
+    except ModuleNotFoundError:
+        raise click.UsageError(f"--serve needs {mod_name} ('mpeg4fa serve'), which this build does not have") from None
+    fn = getattr(mod, attr, None)
+    if fn is None:
+        raise click.UsageError(f"--serve needs {mod_name}.{attr}, which this build does not have")
+    return fn
+
+
 @pfap.command("recv")
 @click.option("--port", type=click.IntRange(1, 65535), required=True, help="UDP port to listen on.")
 @click.option("--host", default="127.0.0.1", show_default=True, help="Address to bind.")
@@ -109,23 +129,21 @@ def recv(port, host, output, serve, fps, lang, duration, count, idle, payload_ty
     --count or --idle."""
     from ..pfap import PfapReceiver
 
+    hook = None
     if serve is not None:
-        try:
-            import importlib
-
-            importlib.import_module("mpeg4fa.serve")
-        except ModuleNotFoundError:
-            raise click.UsageError("--serve needs the 'mpeg4fa serve' module, which this build does not have") from None
-        raise click.UsageError("--serve is not wired to 'mpeg4fa serve' in this build; use 'mpeg4fa serve' "
-                               "with a PFAP source")
-    if output is None and duration is None and count is None and idle is None:
+        hook = _serve_hook()
+        serve = _Address().convert(serve, None, None)
+    if output is None and serve is None and duration is None and count is None and idle is None:
         raise click.UsageError("give -o/--output, or a stop condition (--duration, --count, --idle)")
     rx = PfapReceiver(host, port, fps=fps, lang=lang, payload_type=payload_type)
     if not quiet:
         click.echo(f"listening on {host}:{port}", err=True)   # stderr, flushed: the port is bound now
     try:
         try:
-            rx.collect(duration=duration, count=count, idle=idle)
+            if hook is not None:
+                hook(rx, serve[0], serve[1], duration=duration, count=count, idle=idle)
+            else:
+                rx.collect(duration=duration, count=count, idle=idle)
         except KeyboardInterrupt:
             pass
         stats = rx.stats
