@@ -528,3 +528,22 @@ def test_recv_serve_hook_hands_the_receiver_to_mpeg4fa_serve(monkeypatch, tmp_pa
                "--duration", "3", "-q"])
     assert rc == 0 and out.is_file()
     assert calls["host"] == "127.0.0.1" and calls["port"] == 8765 and calls["frames"] >= 7
+
+
+def test_cli_send_stream_file(tmp_path):
+    from mpeg4fa.fap import write_fap
+    from mpeg4fa.speech import lipsync, parse_timings
+
+    s = lipsync(parse_timings("_ 0 0.1\nm 0.1 0.2\na: 0.2 0.6\n_ 0.6 0.8\n", "x.txt"), fps=25).rounded()
+    path = tmp_path / "in.fap"
+    write_fap(s, path)
+    with PfapReceiver(port=0) as rx:
+        r = subprocess.run([CLI, "pfap", "send", str(path), "--to", f"127.0.0.1:{rx.address[1]}", "--no-realtime",
+                            "--json"], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0, r.stderr
+        rx.collect(idle=0.3, duration=5)
+        assert '"input": "stream"' in r.stdout and rx.stats["packets"] >= 1 and rx.stats["bad"] == 0
+        back = rx.to_stream()
+    m = s.mask[:, 2]
+    n = min(back.n_frames, s.n_frames)
+    assert np.abs(back.values[:n, 2] - s.values[:n, 2]).max() <= 6 and m.any()   # FAP 3 in steps of 4
