@@ -17,7 +17,7 @@ diagnostics; only the CLI prints.
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 from .errors import (  # noqa: E402
     Mpeg4faError, ParseError, ValidationError, LimitError, UnsupportedError, ExportError,

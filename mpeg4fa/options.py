@@ -106,9 +106,7 @@ class Option:
         if self.cli_values and isinstance(value, str) and value in self.cli_values:
             return self.cli_values[value]
         if self.kind == "fapu" and isinstance(value, str):
-            from .model.fapu import parse_fapu_option
-
-            return parse_fapu_option(value)
+            return parse_fapu_text(value)     # names and values are checked where the model takes them (D1)
         if self.kind == "number":
             return float(value)
         return value
@@ -197,6 +195,24 @@ _TABLE: tuple[Option, ...] = (
            "this machine, measured once and cached; mpeg4fa bench --quick says which and why).", "--backend",
            ("decode",), ("auto", "kernel", "numpy"), values_doc='`"auto"` \\| `"kernel"` \\| `"numpy"`'),
 )
+
+def parse_fapu_text(text: str) -> dict[str, float]:
+    """``ES0=69,IRISD0=16,ENS0=51,MNS0=30,MW0=50`` (CLI ``--fapu``, D1) -> {name: value}; the names and the
+    values' ranges are checked by :func:`mpeg4fa.model.fapu.explicit_fapu` when a model takes them."""
+    out: dict[str, float] = {}
+    for item in text.split(","):
+        item = item.strip()
+        if not item:
+            continue
+        if "=" not in item:
+            raise ValidationError(f"--fapu item {item!r} is not NAME=VALUE (D1)")
+        k, v = item.split("=", 1)
+        try:
+            out[k.strip()] = float(v)
+        except ValueError:
+            raise ValidationError(f"--fapu {k.strip()} = {v!r} is not a number (D1)") from None
+    return out
+
 
 #: option name -> :class:`Option`, in DECISIONS.md order.  The one table of decoder options.
 OPTIONS: dict[str, Option] = {o.name: o for o in _TABLE}

@@ -80,7 +80,7 @@ def cache_dir() -> Path:
 
 
 def _key(info: dict[str, Any]) -> str:
-    from .. import __version__
+    from .._version import __version__
 
     text = json.dumps([info["model"], info["flags"], info["caches"], info["cpus"], __version__,
                        _kernel.KERNEL_VERSION, _kernel.variants()], sort_keys=True)
@@ -188,7 +188,7 @@ def measure(repeat: int = 3) -> dict[str, Any]:
     else:
         reason = f"numpy took {numpy_t * 1e3:.1f} ms vs the fastest kernel's {kernel_best * 1e3:.1f} ms " \
                  f"({kernel_best / numpy_t:.2f}x slower)"
-    from .. import __version__
+    from .._version import __version__
 
     n, n_t, t = PROBLEM
     return {"backend": backend, "variant": variant, "stream": stream, "reason": reason,

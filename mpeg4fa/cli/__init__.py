@@ -12,7 +12,7 @@ import sys
 
 import click
 
-from .. import __version__
+from .._version import __version__
 
 #: command name -> ("module", "attribute", one-line help).  The one table of commands.
 COMMANDS: dict[str, tuple[str, str, str]] = {

@@ -12,7 +12,7 @@ import time
 
 import click
 
-from ._common import echo_json, json_option
+from ._common import echo_json, json_option, model_option, quiet_option
 
 
 def _fmt_bytes(n: int) -> str:
@@ -41,11 +41,12 @@ def _describe(cal: dict) -> list[str]:
 @click.command()
 @click.option("--quick", is_flag=True, help="Only the backend choice (the calibration) and why.")
 @click.option("--recalibrate", is_flag=True, help="Measure the backend choice again (replaces the cached one).")
-@click.option("-m", "--model", "model_path", default=None, help="Face model to decode (default: the default face).")
+@model_option(help="Face model to decode (default: the embedded default face).")
 @click.option("--frames", type=click.IntRange(16), default=2000, show_default=True,
               help="Frames of the timed decode (without --quick).")
 @json_option
-def bench(quick, recalibrate, model_path, frames, as_json):
+@quiet_option
+def bench(quick: bool, recalibrate: bool, model_path: str | None, frames: int, as_json: bool, quiet: bool) -> None:
     """Show which batch backend `backend="auto"` runs here, and why (measured, cached per CPU and version)."""
     from ..animate import calibrate
 
@@ -81,7 +82,11 @@ def bench(quick, recalibrate, model_path, frames, as_json):
     if as_json:
         echo_json(out)
         return
-    for line in _describe(cal):
+    lines = _describe(cal)
+    if quiet:                   # -q: only what auto runs
+        click.echo(lines[1])
+        return
+    for line in lines:
         click.echo(line)
     click.echo(f"cached in: {out['cache']} (mpeg4fa bench --quick --recalibrate measures again)")
     if not quick:

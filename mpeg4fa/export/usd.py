@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from .._io import atomic_path
 from ..errors import MissingDependencyError
 from ._common import (Progress, axis_angle_to_quat, check_animation, exact_targets, extents, iterate, local_chunks,

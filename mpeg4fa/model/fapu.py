@@ -9,6 +9,7 @@ import numpy as np
 
 from .. import spec
 from ..errors import ValidationError
+from ..options import parse_fapu_text
 from ..scene.nodes import Node
 
 _AXIS = "xyz"
@@ -127,16 +128,4 @@ def explicit_fapu(fapu: Mapping[str, float]) -> dict[str, float]:
 
 def parse_fapu_option(text: str) -> dict[str, float]:
     """``ES0=69,IRISD0=16,ENS0=51,MNS0=30,MW0=50`` (CLI ``--fapu``, D1) → checked mapping."""
-    out: dict[str, float] = {}
-    for item in text.split(","):
-        item = item.strip()
-        if not item:
-            continue
-        if "=" not in item:
-            raise ValidationError(f"--fapu item {item!r} is not NAME=VALUE (D1)")
-        k, v = item.split("=", 1)
-        try:
-            out[k.strip()] = float(v)
-        except ValueError:
-            raise ValidationError(f"--fapu {k.strip()} = {v!r} is not a number (D1)") from None
-    return explicit_fapu(out)
+    return explicit_fapu(parse_fapu_text(text))

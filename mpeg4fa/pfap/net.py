@@ -22,9 +22,13 @@ import socket
 import time
 from collections.abc import AsyncIterator, Callable, Iterator
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from . import packet as P
 from .packet import Packet
+
+if TYPE_CHECKING:
+    from ..fap.stream import FapStream
 from .render import FapFrame, frame_of, render, to_stream
 from .session import PhonemeEvent, Timeline, _signed32
 
@@ -123,7 +127,7 @@ class PfapReceiver:
         self.first_arrival: float | None = None
         self.frames_out = 0
         self._block: tuple[int, int, int] | None = None    # (first frame, version, count)
-        self._block_stream = None
+        self._block_stream: FapStream | None = None
         self.on_packet: Callable[[Packet, float], None] | None = None
 
     @property
@@ -209,6 +213,7 @@ class PfapReceiver:
             self._block_stream = render(self.timeline, self.fps, n, size, self.pset)
             self._block = (n, self.timeline.version, size)
             blk = self._block
+        assert self._block_stream is not None    # rendered with the block above
         return frame_of(self._block_stream, n - blk[0])
 
     def _due(self) -> int | None:
@@ -240,7 +245,8 @@ class PfapReceiver:
                     return
             if self._done(start, duration, count, None, stop):
                 return
-            wait = 0.05 if due is None else max(0.0, self.first_arrival + self.delay + n / self.fps - self.clock())
+            wait = 0.05 if due is None or self.first_arrival is None else max(
+                0.0, self.first_arrival + self.delay + n / self.fps - self.clock())
             self.poll(min(wait, 0.05))
 
     async def aframes(self, duration: float | None = None, count: int | None = None, idle: float | None = None,
@@ -261,5 +267,6 @@ class PfapReceiver:
                     return
             if self._done(start, duration, count, None, stop):
                 return
-            wait = 0.02 if due is None else max(0.0, self.first_arrival + self.delay + n / self.fps - self.clock())
+            wait = 0.02 if due is None or self.first_arrival is None else max(
+                0.0, self.first_arrival + self.delay + n / self.fps - self.clock())
             await asyncio.sleep(min(wait, 0.02))

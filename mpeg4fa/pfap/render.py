@@ -104,7 +104,7 @@ def render(tl: Timeline, fps: float, first: int, count: int, lang="en") -> FapSt
             ends.append(b)
             cursor = b
         n_total = pad + count
-        tim = Timings(labels, starts, ends, "ipa", source=tl.source, duration=max(cursor, n_total / fps))
+        tim = Timings(labels, np.asarray(starts), np.asarray(ends), "ipa", source=tl.source, duration=max(cursor, n_total / fps))
         ls = lipsync(tim, fps=fps, lang=pset, expressions=False)
         rows = slice(pad, pad + count)
         got = ls.values[rows]

@@ -143,7 +143,9 @@ def packetize(script: Script, window_ms: int = 1000, depth: int = 1, complete_ev
         while j < len(evs):       # a packet without phonemes: anchored at its timestamp
             descs.append(_fap_desc(evs[j], ts, quantised))
             j += 1
-        rec, d, dyn, comp = P.RECOVERY_NONE, 0, (), ()
+        rec, d = P.RECOVERY_NONE, 0
+        dyn: tuple[RecoveredFap, ...] = ()
+        comp: tuple[tuple[int, int], ...] = ()
         if k > 0 and complete_every and (k % complete_every == 0 or k == len(starts) - 1):
             rec = P.RECOVERY_COMPLETE
             comp = tuple(sorted((f, a // P.quant_step(f)) for f, a in _targets(e for q in sent for _, e in q).items()
@@ -350,7 +352,7 @@ class Timeline:
             if t > t_ms:
                 break
             if kind == 0:
-                cur = dict(item)          # type: ignore[arg-type]
+                cur = dict(item)          # type: ignore[call-overload]  # kind 0: a complete state
             else:
                 cur[item.fap] = item.amplitude   # type: ignore[attr-defined]
         return {f: a for f, a in cur.items() if a != 0}

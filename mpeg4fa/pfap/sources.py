@@ -154,7 +154,7 @@ def script_from_text(text: str, lang: str = "en", rate: int = 175, expressions: 
     pros = from_speech(speech, ssml, voice=voice, lang=pset)
     labels = [p[0] for p in pros.phones]
     alphabet = "ipa" if pset.events == "ipa" else "espeak"
-    phs = resolve(Timings(labels, [p[1] for p in pros.phones], [p[2] for p in pros.phones], alphabet), pset, alphabet)
+    phs = resolve(Timings(labels, np.array([p[1] for p in pros.phones]), np.array([p[2] for p in pros.phones]), alphabet), pset, alphabet)
     events: list[PhonemeEvent] = []
     for (label, a, b, stress), ph in zip(pros.phones, phs):
         start, end = _ms(a), _ms(b)

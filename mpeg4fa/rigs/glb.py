@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from .._io import atomic_path
 from ..errors import Diagnostic, ExportError, ParseError
 from ..export.gltf import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, UINT, _Blob, to_dict, write_glb
