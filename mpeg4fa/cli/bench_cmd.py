@@ -9,6 +9,7 @@ decodes a stream of ``--frames`` frames on the default model (or ``-m``) with ea
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import click
 
@@ -53,7 +54,7 @@ def bench(quick: bool, recalibrate: bool, model_path: str | None, frames: int, a
     if recalibrate:
         calibrate.forget()
     cal = calibrate.calibrate(force=recalibrate)
-    out = {"calibration": cal, "cache": str(calibrate.cache_path())}
+    out: dict[str, Any] = {"calibration": cal, "cache": str(calibrate.cache_path())}
     if not quick:
         import numpy as np
 

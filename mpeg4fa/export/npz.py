@@ -215,8 +215,8 @@ def _stream_points(path: Path, it: Any, first: Any, n_meshes: int, direct: Any, 
             if data.shape[1:] != first.meshes[k].points.shape[1:]:
                 raise ExportError(f"{path}: mesh {k} changes its point count between chunks")
             if k == 0 and direct is not None:
-                direct.write(memoryview(data).cast("B"))
+                direct.write(data.data.cast("B"))
             else:
-                spool_files[k].write(memoryview(data).cast("B"))
+                spool_files[k].write(data.data.cast("B"))
         chunk = next(it, None)
     return written
