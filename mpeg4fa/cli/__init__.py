@@ -36,6 +36,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "demo": ("mpeg4fa.cli.demo_cmd", "demo", "Run the whole pipeline on the default model."),
     "retarget": ("mpeg4fa.cli.retarget_cmd", "retarget", "FAP streams <-> ARKit, Oculus visemes, Rhubarb cues."),
     "web": ("mpeg4fa.cli.web_cmd", "web", "A web page that plays a FAP stream on the face with its sound."),
+    "serve": ("mpeg4fa.cli.serve_cmd", "serve", "Live server: stream FAP frames and speech to web pages."),
     "batch": ("mpeg4fa.cli.batch_cmd", "batch", "Run decode/render/quality/convert/validate/retarget over a corpus."),
 }
 
