@@ -158,7 +158,8 @@ class Speaker:
                 if k == 0:
                     yield 0.0, 1e9, dumps({"type": "start", "source": "text", "fps": self.fps, "audio": True,
                                            "rate": utt.rate, "sentences": len(sentences)})
-                offset = max(offset, clock() + FRAME_LEAD_S)
+                if k:                                   # a sentence synthesised late starts when ready
+                    offset = max(offset, clock() + FRAME_LEAD_S)
                 items = audio_items(utt.samples, utt.rate, offset)
                 for f in utt.frames:
                     f["t"] = round(offset + f["t"], 4)

@@ -7,7 +7,8 @@
 (function () {
   "use strict";
   const api = window.mpeg4faLive = { ready: false, connected: false, errors: [], frames: 0, drawn: 0,
-                                     samples: [], arrivals: [], late: 0, messages: {}, request: null };
+                                     samples: [], arrivals: [], late: 0, messages: {}, request: null,
+                                     history: [] };
   window.addEventListener("error", (e) => api.errors.push(String(e.message || e)));
   const lib = window.MPEG4FA_THREE, D = window.MPEG4FA_LIVE;
   if (!lib || !D) throw new Error("mpeg4fa live: three.bundle.js or live-data.js did not load");
@@ -72,7 +73,7 @@
 
   // -- the face: morph-target names live_c{coord}_{j} -> the frame's weights ------------------------------
   const queue = [];              // the jitter buffer: frames not yet drawn, in time order
-  let meshes = [], nodes = [], last = null;
+  let meshes = [], nodes = [], rest = [], last = null;
   function applyFrame(a, b, u) {
     for (const m of meshes) {
       const inf = m.mesh.morphTargetInfluences;
@@ -142,6 +143,7 @@
     });
     meshes.sort((a, b) => b.map.length - a.map.length);
     nodes = D.transforms.map((n) => root.getObjectByName(THREE.PropertyBinding.sanitizeNodeName(n)) || null);
+    rest = nodes.map((o) => (o ? [o.position.clone(), o.quaternion.clone(), o.scale.clone()] : null));
     scene.add(root);
     api.ready = true;
     api.morphTargets = meshes.length ? meshes[0].map.length : 0;
@@ -176,6 +178,7 @@
         return;                                     // the rest of a stopped request
       } else if (m.type === "frame") {
         api.frames++;
+        if (api.history.length < 3000) api.history.push(m);
         if (base === null) base = clockNow() + BUFFER - m.t;     // a channel: its first frame sets the clock
         const arrive = clockNow() - base;
         if (api.arrivals.length < 20000) api.arrivals.push(m.t - arrive);   // how early it came (s)
@@ -195,6 +198,15 @@
     };
   }
   api.send = send;
+  // draw one frame now (tests, stills): a received frame, or null for the neutral face
+  api.show = (m) => {
+    if (m) applyFrame(m, null, 0);
+    else {
+      for (const x of meshes) x.mesh.morphTargetInfluences.fill(0);
+      nodes.forEach((o, i) => { if (o) { o.position.copy(rest[i][0]); o.quaternion.copy(rest[i][1]); o.scale.copy(rest[i][2]); } });
+    }
+    resize(); renderer.render(scene, camera); return true;
+  };
   api.say = (text) => send({ type: "say", text });
   api.ask = (text) => send({ type: "ask", text });
   api.play = (stream) => send({ type: "play", stream });
