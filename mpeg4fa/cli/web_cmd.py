@@ -1,5 +1,6 @@
 """``mpeg4fa web STREAM [--audio A.wav] [-m face.wrl] -o site/ [--serve [--port N]]``: a static web page that
-plays the face with its sound (three.js, GLB in the web profile; docs/web.md)."""
+plays the face with its sound (three.js, GLB in the web profile; docs/web.md).  ``--rig arkit``: the model
+with the 52 ARKit blendshapes instead; a ``.glb`` STREAM: that GLB's own animation."""
 
 from __future__ import annotations
 
@@ -33,6 +34,10 @@ def _mb(n: int | None) -> str:
               show_default=True, help="Model unit in metres (0.001: millimetres, the default model).")
 @click.option("--max-error", type=click.FloatRange(min=0), default=0.1, show_default=True,
               help="Reconstruction error bound in mm: a warning above it (exit 1 with --strict).")
+@click.option("--rig", type=click.Choice(["arkit"]), default=None,
+              help="Play the model with the rig's named morph targets (52 ARKit blendshapes baked from the tables, "
+              "as 'mpeg4fa decode --rig arkit' writes) and the stream's weights, instead of the web profile.")
+@click.option("--map", "rig_map", type=click.Path(dir_okay=False), help="--rig: your own mapping TOML.")
 @click.option("--title", default=None, help="Page title (default: the stream's name).")
 @click.option("--serve", is_flag=True, help="Then serve the folder on http://127.0.0.1:PORT/ until Ctrl-C "
               "(without STREAM: serve an existing page).")
@@ -42,7 +47,7 @@ def _mb(n: int | None) -> str:
 @json_option
 @click.option("-q", "--quiet", is_flag=True, help="Do not print warnings.")
 def web(stream, model_path, output, audio, max_targets, basis, morph_normals, meters_per_unit, max_error,
-        title, serve, port, strict, as_json, quiet):
+        rig, rig_map, title, serve, port, strict, as_json, quiet):
     """Write a self-contained web page (index.html, face.glb, the audio, three.js, the player) that plays
     STREAM on the face locked to the sound, with play/pause, scrubbing, an orbit camera and the FAP curves."""
     from ..web import ERROR_GOAL_MM, serve as make_server
@@ -51,6 +56,8 @@ def web(stream, model_path, output, audio, max_targets, basis, morph_normals, me
     if stream is None:
         if not serve:
             raise click.UsageError("give a STREAM (.fap), or --serve to serve an existing page")
+    elif rig is not None or str(stream).lower().endswith(".glb"):
+        _glb_page(stream, model_path, output, audio, rig, rig_map, meters_per_unit, title, as_json, quiet)
     else:
         from ..animate import decode
         from ..fba.streams import read_stream as read_fap   # .fap or an FBA bitstream (by its start code)
@@ -113,3 +120,53 @@ def web(stream, model_path, output, audio, max_targets, basis, morph_normals, me
             server.close()
     if status:
         click.get_current_context().exit(status)
+
+
+def _glb_page(stream, model_path, output, audio, rig, rig_map, meters_per_unit, title, as_json, quiet):
+    """``--rig arkit`` (the rig GLB of STREAM) or a ``.glb`` STREAM (played as it is)."""
+    from ..errors import ValidationError
+    from ..export._common import read_audio
+    from ..web.glbsite import rig_camera, rig_glb, write_glb_site
+
+    if audio is not None:
+        from ..errors import ExportError
+
+        try:
+            read_audio(audio)
+        except ExportError as exc:
+            raise ValidationError(exc.message.removeprefix(f"{audio}: "), source=str(audio)) from None
+    if str(stream).lower().endswith(".glb"):
+        if rig is not None or model_path is not None:
+            raise click.UsageError("a .glb STREAM is played as it is: --rig and -m do not apply")
+        try:
+            glb = Path(stream).read_bytes()
+        except OSError as exc:
+            raise ValidationError(exc.strerror or str(exc), source=str(stream)) from None
+        report = write_glb_site(glb, output, audio=audio, camera=None, title=title or Path(stream).stem,
+                                srgb_colors=None, source=str(stream))
+        what = "GLB as given"
+        diags = []
+    else:
+        from ..fba.streams import read_stream
+        from ..model import load_model
+
+        model = load_model(model_path)
+        fap_stream = read_stream(stream)
+        glb = rig_glb(model, fap_stream, rig, rig_map, meters_per_unit)
+        report = write_glb_site(glb, output, stream=fap_stream, audio=audio,
+                                camera=rig_camera(model, meters_per_unit), title=title or Path(stream).stem)
+        what = f"{rig} rig"
+        diags = list(fap_stream.warnings)
+    if not quiet:
+        for d in diags:
+            click.echo(str(d), err=True)
+    s = report.summary
+    if as_json:
+        echo_json({"folder": str(output), "files": report.files, "glb_bytes": report.glb_bytes, "rig": s["rig"],
+                   "targets_max": s["targets_max"], "animations": s["animations"], "duration": s["duration"],
+                   "three": report.three_version, "seconds": report.seconds})
+    else:
+        click.echo(f"wrote {output}/ ({len(report.files)} files: {', '.join(report.files)})")
+        click.echo(f"{what}: at most {s['targets_max']} morph targets per mesh, {s['animations']} animation(s) of "
+                   f"{s['duration']:.2f} s; GLB {_mb(report.glb_bytes)}; three.js {report.three_version}; "
+                   f"{report.seconds:.2f} s")

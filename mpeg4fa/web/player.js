@@ -11,6 +11,7 @@
   const { THREE, GLTFLoader, OrbitControls } = lib;
   const q = new URLSearchParams(location.search);
   const unlit = q.get("unlit") === "1";
+  const srgb = D.srgbColors !== false;   // mpeg4fa's GLBs carry VRML display colours; others glTF linear ones
   const fixed = parseInt(q.get("size") || "0", 10) || 0;
   if (unlit) THREE.ColorManagement.enabled = false;   // mesh colours drawn as stored, like mpeg4fa render
 
@@ -27,13 +28,19 @@
   const scene = new THREE.Scene();
   scene.background = new THREE.Color().setRGB(D.background[0], D.background[1], D.background[2],
                                                THREE.SRGBColorSpace);
-  const cam = D.camera;
+  // the initial camera: the one mpeg4fa's renderer frames, or (a GLB given as it is) framed on its bounds
+  let cam = D.camera || { position: [0, 0, 1], target: [0, 0, 0], up: [0, 1, 0], fov: 30 };
   const dist = Math.hypot(cam.position[0] - cam.target[0], cam.position[1] - cam.target[1],
                           cam.position[2] - cam.target[2]);
   const camera = new THREE.PerspectiveCamera(cam.fov, 1, dist * 0.02, dist * 50);
-  camera.up.set(cam.up[0], cam.up[1], cam.up[2]);
-  camera.position.set(cam.position[0], cam.position[1], cam.position[2]);
-  camera.lookAt(cam.target[0], cam.target[1], cam.target[2]);
+  function placeCamera(c, d) {
+    camera.near = d * 0.02; camera.far = d * 50; camera.fov = c.fov;
+    camera.up.set(c.up[0], c.up[1], c.up[2]);
+    camera.position.set(c.position[0], c.position[1], c.position[2]);
+    camera.lookAt(c.target[0], c.target[1], c.target[2]);
+    camera.updateProjectionMatrix();
+  }
+  placeCamera(cam, dist);
   scene.add(camera);
   // camera lights as in mpeg4fa's renderer (key upper left, fill lower right, rim behind), plus ambient
   for (const [p, k] of [[[-1.0, 0.8, 1.2], 0.75], [[1.2, -0.2, 1.0], 0.35], [[0.2, 1.0, -1.5], 0.45]]) {
@@ -198,8 +205,8 @@
       const vc = !!o.geometry.attributes.color;
       // vertex colours alone give the colour, as in mpeg4fa's renderer (glTF would multiply them with the
       // material's base colour, which the exporter sets to the Shape's colour)
-      if (vc) o.material.color.setRGB(1, 1, 1);
-      if (!unlit) {              // VRML colours are display (sRGB) values; glTF reads them as linear
+      if (vc && srgb) o.material.color.setRGB(1, 1, 1);
+      if (!unlit && srgb) {              // VRML colours are display (sRGB) values; glTF reads them as linear
         o.material.color.convertSRGBToLinear();
         if (vc) {
           const a = o.geometry.attributes.color;
@@ -211,6 +218,14 @@
                                                             vertexColors: vc });
     });
     scene.add(root);
+    if (!D.camera) {                              // frame the model's bounds, front view
+      const box = new THREE.Box3().setFromObject(root), c = box.getCenter(new THREE.Vector3());
+      const r = Math.max(box.getSize(new THREE.Vector3()).length() / 2, 1e-6), d = r / Math.sin(Math.PI / 12);
+      cam = { position: [c.x, c.y, c.z + d], target: [c.x, c.y, c.z], up: [0, 1, 0], fov: 30 };
+      placeCamera(cam, d);
+      controls.target.set(c.x, c.y, c.z);
+      controls.update();
+    }
     dirty = true;
     mixer = new THREE.AnimationMixer(root);
     actions = gltf.animations.map((clip) => {
@@ -221,8 +236,10 @@
       return a;
     });
     const p = D.profile;
-    info.textContent = `${D.frames} frames at ${D.fps} fps \u00B7 web profile: at most ${p.targets_max} morph targets ` +
-      `per mesh (limit ${p.max_targets}), error \u2264 ${p.error_max_mm.toPrecision(2)} mm \u00B7 three.js ${D.three}` +
+    const form = p ? `web profile: at most ${p.targets_max} morph targets per mesh (limit ${p.max_targets}), ` +
+                     `error \u2264 ${p.error_max_mm.toPrecision(2)} mm`
+                   : (D.rig ? `${D.rig} rig: ${D.targets} morph targets` : `GLB as given: ${D.targets} morph targets`);
+    info.textContent = `${D.frames} frames at ${D.fps} fps \u00B7 ${form} \u00B7 three.js ${D.three}` +
       (audio ? "" : " \u00B7 no sound");
     api.ready = true;
     api.morphTargets = morphMesh ? morphMesh.morphTargetInfluences.length : 0;
@@ -234,6 +251,7 @@
   api.pause = () => setPlaying(false);
   api.seek = (t) => { seekTo(t); show(held); return held; };
   api.showAt = (t) => { setPlaying(false); seekTo(t); show(held); return held; };
+  api.weights = () => (morphMesh ? Array.from(morphMesh.morphTargetInfluences) : []);   // of the largest mesh
   api.state = () => ({ time: now(), drawn: api.time, playing: api.playing, audio: audio ? audio.currentTime : null,
                        mixer: actions.length ? actions[0].time : null, total, ready: api.ready });
   requestAnimationFrame(frame);
