@@ -30,6 +30,7 @@ nav:
   - BIFS node types: bifs.md
   - Languages and audio: languages.md
   - Web player: web.md
+  - Live talking heads: live.md
   - Batch and Dask: batch.md
   - FBA bitstream: fba.md
   - Limits and hostile input: limits.md
