@@ -267,6 +267,65 @@ def test_channel_broadcasts_pieces(running):
     assert a[12]["w"] == b[12]["w"]
 
 
+class _Receiver:
+    """What PfapSource reads from a PFAP receiver: fps and aframes() -> (t, frame) in real time."""
+
+    class Frame:
+        def __init__(self, st, k):
+            self.mask, self.values, self.expression = st.mask[k], st.values[k], st.expression[k]
+
+    def __init__(self, st):
+        self.st, self.fps = st, st.fps
+
+    async def aframes(self):
+        for k in range(self.st.n_frames):
+            await asyncio.sleep(1 / self.fps)
+            yield float(self.st.times[k]), self.Frame(self.st, k)
+
+
+def _subscribe(url, channel, n):
+    async def go():
+        async with websockets.connect(url, max_size=None) as ws:
+            await ws.recv()
+            await ws.send(json.dumps({"type": "subscribe", "channel": channel}))
+            assert json.loads(await ws.recv())["type"] == "start"
+            return [json.loads(await asyncio.wait_for(ws.recv(), 30)) for _ in range(n)]
+    return asyncio.run(go())
+
+
+def test_pfap_source_channel(face):
+    """PfapSource turns a receiver's frames into pieces: the page gets the frames a file would give."""
+    from mpeg4fa.live import LiveServer, PfapSource
+
+    st = demo_stream()
+    r = Running(LiveServer(face, channels=[PfapSource(_Receiver(st), "pfap")]))
+    try:
+        got = _subscribe(r.ws, "pfap", st.n_frames - 2)
+    finally:
+        r.close()
+    whole = {f["i"]: f for f in face.frames(st)}
+    assert got and all(g["w"] == whole[g["i"]]["w"] for g in got)
+
+
+def test_real_pfap_receiver(face):
+    """mpeg4fa.pfap's receiver behind PfapSource: packets sent over UDP reach the page as frames."""
+    pfap = pytest.importorskip("mpeg4fa.pfap")        # the PFAP helper's package (merged with it: a plain import)
+    _espeak()
+    from mpeg4fa.live import LiveServer, PfapSource
+
+    rx = pfap.PfapReceiver("127.0.0.1", 0)
+    r = Running(LiveServer(face, channels=[PfapSource(rx, "pfap")]))
+    try:
+        script = pfap.script_from_text("Hello there, how are you? :-)").script
+        threading.Thread(target=lambda: (time.sleep(0.5), pfap.send_packets(pfap.packetize(script), rx.address)),
+                         daemon=True).start()
+        got = _subscribe(r.ws, "pfap", 30)
+    finally:
+        r.close()
+        rx.close()
+    assert len(got) == 30 and any(any(w != 0 for w in g["w"][0]) for g in got)   # the face moves
+
+
 def test_fifty_clients_jitter(running):
     """50 clients connected at once play the file stream together; a frame's deviation is its arrival minus
     (the client's median offset + the frame's time): reported, and bounded here."""

@@ -21,11 +21,14 @@ import click
               help="Visual prosody (nods, brows, blinks) on spoken text.")
 @click.option("--max-targets", type=click.IntRange(min=1), default=64, show_default=True,
               help="Most morph targets per mesh in the page's GLB.")
+@click.option("--pfap", "pfap_port", type=click.IntRange(0, 65535), default=None,
+              help="Also receive PFAP RTP on this UDP port (same --host) and stream it as channel 'pfap'.")
 @click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=None,
               help="Stop after this many seconds (default: until Ctrl-C or SIGTERM).")
 @click.option("--title", default="mpeg4fa live", show_default=True, help="Page title.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
-def serve(streams, model_path, audio, host, port, lang, text, prosody, max_targets, duration, title, quiet):
+def serve(streams, model_path, audio, host, port, lang, text, prosody, max_targets, pfap_port, duration, title,
+          quiet):
     """Serve the live player page and stream FAP frames to it (and to any WebSocket client) at their frame
     rate: STREAMs (.fap/.fba) on request, text typed in the page spoken with its face and voice."""
     import asyncio
@@ -37,13 +40,27 @@ def serve(streams, model_path, audio, host, port, lang, text, prosody, max_targe
     vendor_dir()                                      # one line when this build has no three.js
     if audio is not None and not streams:
         raise click.UsageError("--audio goes with a STREAM")
+    channels = []
+    if pfap_port is not None:
+        try:
+            from ..pfap import PfapReceiver
+        except ModuleNotFoundError:
+            raise click.UsageError("--pfap needs mpeg4fa.pfap, which this build does not have") from None
+        from ..live import PfapSource
+
+        try:
+            channels.append(PfapSource(PfapReceiver(host, pfap_port, lang=lang), "pfap"))
+        except OSError as exc:
+            raise click.UsageError(f"--pfap {pfap_port}: cannot listen on UDP {host}:{pfap_port}: "
+                                   f"{exc.strerror or exc}") from None
     server = build_server(model_path, list(streams), audio, text=text, prosody=prosody, max_targets=max_targets,
-                          title=title, lang=lang)
+                          title=title, lang=lang, channels=channels)
 
     def ready(s):
         if not quiet:
+            pf = "" if not channels else f", PFAP on udp {host}:{channels[0].receiver.address[1]} as channel 'pfap'"
             click.echo(f"serving the live player on {s.url} (WebSocket ws://{s.host}:{s.port}/ws; "
-                       f"{len(s.streams)} stream(s), text {'on' if text else 'off'}; Ctrl-C to stop)", err=True)
+                       f"{len(s.streams)} stream(s), text {'on' if text else 'off'}{pf}; Ctrl-C to stop)", err=True)
             sys.stderr.flush()
 
     asyncio.run(server.run(host, port, duration, ready))

@@ -8,13 +8,14 @@ Public API::
     LiveFace(model=None, max_targets=64)         the page's GLB and FAP frames -> morph weights
     build_server(model, streams, audio, ...) -> LiveServer      (await server.run(host, port, duration))
     QueueSource(name)                            a channel fed from a receiver thread: put(piece), close()
+    PfapSource(receiver, name="pfap")            a channel from a PFAP RTP receiver's aframes()
 """
 
 from __future__ import annotations
 
 from .face import HeldDecoder, LiveFace, training_stream
 from .server import LiveServer, Stats, build_server
-from .sources import FileTimeline, PieceSource, QueueSource, Speaker, split_sentences
+from .sources import FileTimeline, PfapSource, PieceSource, QueueSource, Speaker, split_sentences
 
 __all__ = ["HeldDecoder", "LiveFace", "training_stream", "LiveServer", "Stats", "build_server", "FileTimeline",
-           "PieceSource", "QueueSource", "Speaker", "split_sentences"]
+           "PfapSource", "PieceSource", "QueueSource", "Speaker", "split_sentences"]

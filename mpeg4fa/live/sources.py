@@ -219,3 +219,29 @@ class QueueSource:
             if piece is None:
                 return
             yield piece
+
+
+class PfapSource:
+    """A channel fed by a PFAP RTP receiver (``mpeg4fa.pfap.PfapReceiver``, docs/pfap.md): anything with
+    ``fps`` and an async iterator ``aframes()`` of ``(t, frame)`` — ``frame.mask`` (68,) bool, ``.values``
+    (68,) float32, ``.expression`` (6,) int16 as a FapStream row — in real time.  Each frame becomes a
+    one-frame FapStream piece (frame number round(t × fps)); the receiver keeps the expression state across
+    packet loss and runs the coarticulation, the server decodes and broadcasts."""
+
+    def __init__(self, receiver: Any, name: str = "pfap") -> None:
+        self.receiver, self.name = receiver, name
+
+    async def pieces(self) -> AsyncIterator[Any]:
+        from ..fap.stream import FapStream
+
+        fps = float(self.receiver.fps)
+        last = -1
+        async for t, frame in self.receiver.aframes():
+            n = max(int(round(float(t) * fps)), last + 1)
+            last = n
+            yield FapStream(fps=fps, frame_numbers=np.array([n], np.int64),
+                            mask=np.asarray(frame.mask, bool).reshape(1, 68).copy(),
+                            values=np.asarray(frame.values, np.float32).reshape(1, 68).copy(),
+                            viseme=np.zeros((1, 4), np.int16),
+                            expression=np.asarray(frame.expression, np.int16).reshape(1, 6).copy(),
+                            source=getattr(getattr(self.receiver, "timeline", None), "source", "<pfap>"))
