@@ -110,7 +110,7 @@
       api.drawn++;
       if (api.samples.length < 5000) {
         const m = meshes.length ? meshes[0].mesh : null;
-        api.samples.push({ t, frame: a.t, audio: useAudio, wall: wallNow(),
+        api.samples.push({ t, frame: a.t, audio: useAudio, wall: wallNow(), received: api.history.length,
                            weights: m ? Array.from(m.morphTargetInfluences) : [] });
       }
       if (!b) { last = queue.shift(); }
