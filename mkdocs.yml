@@ -32,6 +32,7 @@ nav:
   - BIFS node types: bifs.md
   - Languages and audio: languages.md
   - Web player: web.md
+  - Live talking heads: live.md
   - Batch and Dask: batch.md
   - FBA bitstream: fba.md
   - PFAP streaming: pfap.md

@@ -505,9 +505,7 @@ def test_cli_recv_stops_cleanly_on_ctrl_c(tmp_path):
 
 
 def test_recv_serve_hook_hands_the_receiver_to_mpeg4fa_serve(monkeypatch, tmp_path, capsys):
-    """The contract for ``mpeg4fa serve``: ``serve_receiver(rx, host, port, duration=, count=, idle=)``."""
-    import types
-
+    """The contract with mpeg4fa.live: ``serve_receiver(rx, host, port, duration=, count=, idle=)``."""
     from mpeg4fa.cli import main
 
     calls = {}
@@ -520,9 +518,9 @@ def test_recv_serve_hook_hands_the_receiver_to_mpeg4fa_serve(monkeypatch, tmp_pa
         frames = list(rx.frames(idle=0.2, duration=5))
         calls["frames"] = len(frames)
 
-    fake = types.ModuleType("mpeg4fa.serve")
-    fake.serve_receiver = serve_receiver
-    monkeypatch.setitem(sys.modules, "mpeg4fa.serve", fake)
+    import mpeg4fa.live
+
+    monkeypatch.setattr(mpeg4fa.live, "serve_receiver", serve_receiver)   # the contract; end to end: test_live
     out = tmp_path / "served.fap"
     rc = main(["pfap", "recv", "--port", str(_free_port()), "--serve", "127.0.0.1:8765", "-o", str(out),
                "--duration", "3", "-q"])

@@ -88,7 +88,7 @@ def send(input_, to, lang, rate, prosody, prosody_seed, window_ms, depth, recove
 #: the function of ``mpeg4fa serve`` that ``recv --serve`` calls: ``serve_receiver(rx, host, port, duration=,
 #: count=, idle=)`` streams ``rx.aframes()`` / ``rx.frames()`` to the pages and returns when a stop condition
 #: holds (or on KeyboardInterrupt); ``rx`` keeps everything it received for ``-o``.
-SERVE_HOOK = ("mpeg4fa.serve", "serve_receiver")
+SERVE_HOOK = ("mpeg4fa.live", "serve_receiver")
 
 
 def _serve_hook():
