@@ -37,7 +37,7 @@ def _mb(n: int | None) -> str:
 @click.option("--rig", type=click.Choice(["arkit"]), default=None,
               help="Play the model with the rig's named morph targets (52 ARKit blendshapes baked from the tables, "
               "as 'mpeg4fa decode --rig arkit' writes) and the stream's weights, instead of the web profile.")
-@click.option("--map", "rig_map", type=InputPath(dir_okay=False), help="--rig: your own mapping TOML.")
+@click.option("--map", "rig_map", type=InputPath(), help="--rig: your own mapping TOML.")
 @click.option("--title", default=None, help="Page title (default: the stream's name).")
 @click.option("--serve", is_flag=True, help="Then serve the folder on http://127.0.0.1:PORT/ until Ctrl-C "
               "(without STREAM: serve an existing page).")

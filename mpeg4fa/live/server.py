@@ -100,6 +100,7 @@ class LiveServer:
         self.files = dict(files or {})
         self.page = page or _page(title)
         self.stats = Stats()
+        self.build_seconds = 0.0      # set by build_server: seconds to make the face's GLB and bases
         self._subs: dict[str, set] = {name: set() for name in self.channels}
         self._server: Any = None
         self.port: int | None = None

@@ -202,6 +202,7 @@ class QueueSource:
             if self._loop is None:
                 self._early.append(piece)
                 return
+            assert self._queue is not None           # made with the loop (pieces())
             self._loop.call_soon_threadsafe(self._queue.put_nowait, piece)
 
     def close(self) -> None:

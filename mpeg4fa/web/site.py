@@ -44,7 +44,7 @@ class SiteReport:
 
     folder: Path
     files: dict[str, int]
-    profile: WebProfile
+    profile: WebProfile | None           # None: a GLB played as given (or a rig's), no web profile
     glb_bytes: int
     exact_glb_bytes: int | None
     seconds: float
@@ -52,12 +52,14 @@ class SiteReport:
     unit_mm: float
     audio_seconds: float | None = None
     notes: list[str] = field(default_factory=list)
+    summary: dict[str, Any] | None = None     # what a GLB page reports instead of a profile (web.glbsite)
 
     def as_dict(self) -> dict[str, Any]:
         return {"folder": str(self.folder), "files": self.files, "glb_bytes": self.glb_bytes,
                 "audio_seconds": self.audio_seconds,
                 "exact_glb_bytes": self.exact_glb_bytes, "seconds": self.seconds, "three": self.three_version,
-                "profile": self.profile.as_dict(self.unit_mm), "notes": self.notes}
+                "profile": self.profile.as_dict(self.unit_mm) if self.profile is not None else None,
+                "notes": self.notes}
 
 
 def vendor_dir() -> Path:
