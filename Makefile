@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 SOURCES := $(shell find mpeg4fa models facedefs conformance/cases -type f \( -name "*.py" -o -name "*.csv" -o -name "*.toml" -o -name "*.wrl" -o -name "*.gz" -o -name "*.json" -o -name "*.c" -o -name "*.npz" -o -name "*.fap" -o -name "*.bt" -o -name "*.md" -o -name "*.js" -o -name "*.css" \) 2>/dev/null) pyproject.toml setup.py tools/web/package-lock.json
 DEMO_OUT ?= demo_out
 
-.PHONY: install test demo bench model conformance-regen fuzz docs clean
+.PHONY: install test demo bench figures model conformance-regen fuzz docs clean
 
 install: $(STAMP)
 
@@ -29,8 +29,13 @@ demo: $(STAMP)
 
 bench: $(STAMP)
 	@for b in benchmarks/*.py; do \
-	  case $$b in *fuzz_*) args="--seconds 60";; *) args="";; esac; \
+	  case $$b in benchmarks/_*) continue;; *fuzz_*) args="--seconds 60";; *) args="";; esac; \
 	  echo "== $$b $$args"; VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow $(PY) $$b $$args || exit 1; done
+	$(PY) benchmarks/_record.py
+
+# the docs' figure tables from benchmarks/results/*.json (what the benchmarks recorded; tests/test_figures.py)
+figures:
+	python3 benchmarks/_record.py
 
 model: $(STAMP)
 	$(PY) -m mpeg4fa.authoring.default_model models

@@ -17,6 +17,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mpeg4fa.fap._fuzz import run  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _record import record  # noqa: E402
+
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -30,6 +33,8 @@ def main() -> int:
     dt = time.perf_counter() - t0
     print(f"fuzz_fap: {tried} inputs in {dt:.1f} s ({tried / dt:.0f}/s, each through both paths), "
           f"seed {args.seed}: {len(crashes)} crashes")
+    record("fuzz_fap", ".fap mutations, fast vs reference path: crashes", len(crashes), "", goal="== 0",
+           detail=f"{tried:,} inputs in {dt:.0f} s, {tried / dt:.0f}/s, seed {args.seed}")
     for rep in crashes[:3]:
         print("-" * 72)
         print(rep[:4000])

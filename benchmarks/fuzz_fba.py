@@ -23,6 +23,9 @@ from mpeg4fa.errors import Mpeg4faError  # noqa: E402
 from mpeg4fa.fba import read_fba  # noqa: E402
 from mpeg4fa.fba._fuzz import mutate, seeds  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _record import record  # noqa: E402
+
 
 def outcome(data: bytes, kernel: bool):
     try:
@@ -62,6 +65,8 @@ def main() -> int:
     dt = time.perf_counter() - t0
     print(f"fuzz_fba: {tried} inputs in {dt:.1f} s ({tried / dt:.0f}/s, each through both paths), seed "
           f"{args.seed}: {len(crashes)} crashes; outcomes {dict(sorted(kinds.items()))}")
+    record("fuzz_fba", "bitstream mutations, kernel vs Python path: crashes", len(crashes), "", goal="== 0",
+           detail=f"{tried:,} inputs in {dt:.0f} s, {tried / dt:.0f}/s through both paths, seed {args.seed}")
     for rep in crashes[:3]:
         print("-" * 72)
         print(rep[:4000])

@@ -20,6 +20,9 @@ from mpeg4fa.errors import Mpeg4faError  # noqa: E402
 from mpeg4fa.scene import parse  # noqa: E402
 from mpeg4fa.scene._fuzz import FUZZ_LIMITS, TOKENS, fuzz_once, mutate, seeds  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _record import record  # noqa: E402
+
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -54,6 +57,8 @@ def main() -> int:
     dt = time.perf_counter() - t0
     print(f"fuzz_scene: {tried} inputs in {dt:.1f} s ({tried / dt:.0f}/s), {parsed} parsed, "
           f"{len(crashes)} crashes (non-Mpeg4faError exceptions or failed round trips)")
+    record("fuzz_scene", "scene mutations and token soups: crashes", len(crashes), "", goal="== 0",
+           detail=f"{tried:,} inputs in {dt:.0f} s, {tried / dt:.0f}/s, {parsed:,} parsed, seed {args.seed}")
     for text, exc in crashes[:args.show]:
         print(f"--- {type(exc).__name__}: {exc}\n{text[:500]!r}")
     return 1 if crashes else 0

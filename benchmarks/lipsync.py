@@ -24,6 +24,9 @@ from mpeg4fa.speech import Timings, lipsync, load_phoneme_set  # noqa: E402
 from mpeg4fa.speech.coarticulation import prepare  # noqa: E402
 from mpeg4fa.speech.timings import format_plain, parse_plain  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _record import record  # noqa: E402
+
 
 def generated_timings(seconds: float, seed: int = 1) -> Timings:
     """Random English-like phoneme sequence (espeak mnemonics), 40–160 ms per phoneme, pauses every ~3 s."""
@@ -135,6 +138,8 @@ def fuzz(seconds: float, seed: int = 0) -> int:
             crashes.append((fmt, text, exc))
     print(f"fuzz: {tried} mutated inputs in {seconds:g} s, {parsed} parsed, {synced} through the engine, "
           f"{len(crashes)} crashes")
+    record("lipsync", "timing readers fuzz: crashes", len(crashes), "", goal="== 0",
+           detail=f"{tried:,} inputs in {seconds:g} s")
     for fmt, text, exc in crashes[:3]:
         print(f"  crash ({fmt}): {type(exc).__name__}: {exc}\n    input: {text[:200]!r}")
     return len(crashes)
@@ -152,6 +157,8 @@ def main() -> None:
         dt = best_of(lambda: lipsync(t, fps=fps), 3)
         print(f"lipsync {seconds:5.0f} s of speech ({len(t)} phonemes) at {fps:g} fps: {dt * 1000:7.1f} ms "
               f"= {seconds / dt:8.0f} x real time")
+        record("lipsync", f"lipsync {seconds:.0f} s of speech at {fps:g} fps", seconds / dt, "× real time",
+               goal=">= 500", detail=f"{dt * 1000:.0f} ms")
     t = generated_timings(20.0)
     fast = best_of(lambda: lipsync(t, fps=25.0), 5)
     slow = best_of(lambda: naive_blend(t, 25.0), 1)
@@ -162,6 +169,9 @@ def main() -> None:
     print(f"plain reader: {len(doc) / 1e6:.2f} MB in {dt * 1000:.1f} ms = {600.0 / dt:.0f} x real time")
     goal = 600.0 / best_of(lambda: lipsync(generated_timings(600.0), fps=25.0), 1)
     print(f"goal >= 500x real time: {'met' if goal >= 500 else 'NOT met'} ({goal:.0f}x incl. generation)")
+    record("lipsync", "lip sync, 600 s at 25 fps, incl. generating the timings", goal, "× real time",
+           goal=">= 500", summary=True)
+    record("lipsync", "engine vs a naive per-frame blend loop (20 s)", slow / fast, "× faster")
     if args.fuzz > 0 and fuzz(args.fuzz):
         sys.exit(1)
 

@@ -24,6 +24,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from mpeg4fa.scene import parse, write  # noqa: E402
 from mpeg4fa.scene.synth import big_face_text  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _record import record  # noqa: E402
+
 TARGET_S = 0.2
 
 
@@ -66,6 +69,12 @@ def main() -> int:
     print(f"  vs numpy.loadtxt of the same numbers    {t_loadtxt * 1000:8.1f} ms: {t_parse / t_loadtxt:.3f} x")
     print(f"  vs naive split + float() per token      {t_naive * 1000:8.1f} ms: {t_parse / t_naive:.2f} x")
     print(f"write:   {t_write * 1000:8.1f} ms")
+    record("parse_scene", f"parse a {n_vert:,}-vertex face with {len(tables)} FaceDefTables ({len(text) / 1e6:.1f} MB)",
+           t_parse * 1000, "ms", goal=f"<= {TARGET_S * 1000:.0f}",
+           detail=f"{t_parse / t_fromstring:.2f}× numpy.fromstring of the same numbers", summary=True)
+    record("parse_scene", "parse / numpy.loadtxt of the same numbers", t_parse / t_loadtxt, "×")
+    record("parse_scene", "parse / naive split + float() per token", t_parse / t_naive, "×")
+    record("parse_scene", "write the same scene (one repr per float)", t_write * 1000, "ms")
     return 0
 
 

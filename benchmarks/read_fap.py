@@ -26,6 +26,9 @@ sys.path.insert(0, str(ROOT))
 
 from mpeg4fa.fap import FapStream, format_fap, parse_fap, read_fap  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _record import record  # noqa: E402
+
 XFACE_FAPS = [*range(3, 21), *range(23, 27), *range(31, 43), *range(48, 61), 63]
 
 
@@ -68,6 +71,8 @@ def bulk(frames: int, tmp: Path) -> None:
         print(f"  read_fap        {t_read:7.3f} s  ({mb / t_read:6.1f} MB/s)")
         print(f"  numpy.loadtxt   {t_loadtxt:7.3f} s  (values only)")
         print(f"  ratio loadtxt/read_fap = {t_loadtxt / t_read:.2f}x  (>= 1: read_fap at least as fast)")
+        record("read_fap", f"read_fap, {frames:,} frames × 48 {kind} FAPs ({mb:.1f} MB)", t_loadtxt / t_read,
+               "× numpy.loadtxt", goal=">= 1", detail=f"{t_read:.2f} s, {mb / t_read:.0f} MB/s", summary=not decimals)
     # the reference path (exact positions) on a slice, for scale
     small = format_fap(make_stream(5000, False))
     t_fast = best(lambda: parse_fap(small), 3)
@@ -77,6 +82,9 @@ def bulk(frames: int, tmp: Path) -> None:
     s = make_stream(frames, False)
     t_write = best(lambda: format_fap(s), 1)
     print(f"format_fap {frames} frames (integers): {t_write:.3f} s")
+    record("read_fap", "reference (per-token) path, 5000 frames", t_slow / t_fast, "× slower than the vectorised path",
+           detail=f"{t_slow:.2f} s")
+    record("read_fap", f"format_fap, {frames:,} frames (integers)", t_write, "s")
 
 
 CHILD = r"""
@@ -120,6 +128,8 @@ def streaming(big_mb: int, tmp: Path) -> None:
     mb = p.stat().st_size / 1e6
     print(f"iter_fap on {mb:.0f} MB ({n} frames, generated in {gen:.1f} s): {dt:.1f} s ({mb / dt:.0f} MB/s), "
           f"peak RSS {rss:.0f} MB (goal < 200 MB)")
+    record("read_fap", f"iter_fap streaming {mb:,.0f} MB: peak RSS", rss, "MB", goal="< 200",
+           detail=f"{mb / dt:.0f} MB/s", summary=True)
     p.unlink()
 
 

@@ -5,9 +5,13 @@ of each stage and the ratio to the goal."""
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _record import record  # noqa: E402
 
 
 def main() -> None:
@@ -46,6 +50,8 @@ def main() -> None:
     print(f"validate: best {best:.3f} s of {args.repeat} (parse {parse:.3f} s of it); "
           f"{errors} errors, {warnings} warnings")
     print(f"ratio to the 2 s goal: {best / 2.0:.2f} ({'met' if best < 2.0 else 'NOT met'})")
+    record("validate", f"validate a {n:,}-vertex model with {len(model.tables)} FaceDefTables", best, "s",
+           goal="< 2", detail=f"parse {parse:.2f} s of it; best of {args.repeat}", summary=True)
 
 
 if __name__ == "__main__":

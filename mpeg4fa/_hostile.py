@@ -13,11 +13,18 @@ Three generator classes, each yielding ``(label, data)`` inputs for one *reader*
 - **mutations** (:func:`mutations`): the scene and .fap fuzzers' own mutators, plus long-token insertion.
 
 The *readers*: ``scene`` (parse, then build the face model and decode one frame when there is a Face),
-``fap`` (:func:`~mpeg4fa.fap.parse_fap` on bytes) and ``fap-pipe`` (:func:`~mpeg4fa.fap.iter_fap` on an
-unseekable stream).  :func:`run_one` classifies an input: ``ok``, the Mpeg4faError class (with the limit
-named for a LimitError), or a *finding*: a foreign exception, a warning escaping the library (warnings are
-errors during the run), or an input taking more than ``slow_s`` seconds of CPU time per MB.  Everything
-runs under a reduced memory budget (:data:`FUZZ_BUDGET`) so that amplification is refused quickly.
+``fap`` (:func:`~mpeg4fa.fap.parse_fap` on bytes), ``fap-pipe`` (:func:`~mpeg4fa.fap.iter_fap` on an
+unseekable stream) and ``fba`` (:func:`~mpeg4fa.fba.read_fba` on bytes: runs of one byte, skip-chunk floods,
+many planes, and the bitstream fuzzer's mutations).  :func:`run_one` classifies an input: ``ok``, the
+Mpeg4faError class (with the limit named for a LimitError), or a *finding*: a foreign exception, a warning
+escaping the library (warnings are errors during the run), or an input taking more than ``slow_s`` seconds
+of CPU time per MB.  Everything runs under a reduced memory budget (:data:`FUZZ_BUDGET`) so that
+amplification is refused quickly.
+
+Throughput (issue #29: >= 1M inputs per reader): the amplification generator has a finite set of inputs, each
+costly; a long run takes each of them once (:func:`amplification_sweep`, ``run(sweep=True)``) and then draws
+only long tokens and mutations.  The loop sets the warning filter and the memory budget once, and times each
+input with the wall clock, measuring CPU time again only for an input over the limit.
 """
 
 from __future__ import annotations
@@ -42,7 +49,7 @@ from .limits import Limits, limits_override
 FUZZ_BUDGET = 64 << 20
 FUZZ_LIMITS = Limits(max_depth=64, max_nodes=20_000, max_expanded_nodes=200_000, max_bytes=64 << 20,
                      memory_budget=FUZZ_BUDGET)
-READERS = ("scene", "fap", "fap-pipe")
+READERS = ("scene", "fap", "fap-pipe", "fba")
 
 _H = "#VRML V2.0 utf8\n"
 _MASK3 = "0 0 1" + " 0" * 65
@@ -51,12 +58,17 @@ _MASK3 = "0 0 1" + " 0" * 65
 # ------------------------------------------------------------------------------------------- long tokens
 
 def _token(rng: random.Random, n: int) -> str:
-    """A hostile token of about ``n`` characters."""
-    d = "9" * n
-    return rng.choice([
-        d, d + "x", d + ".", d + ".5", "-" + d, "+" + d + "e", "1." + d + "e+", "." + d + "-", "0x" + "f" * n,
-        "0x" + "f" * n + "g", "1e" + d, "0." + "0" * n + "1", d + "e" + d, "1" * n + "..", "a" * n, "1" + "a" * n,
-        "-" * n, "." * n, "1e-" + d, "nan" + d, "0" * n + "1", "١" * n])
+    """A hostile token of about ``n`` characters (only the one drawn is built)."""
+    return _TOKENS[rng.randrange(len(_TOKENS))](n)
+
+
+_TOKENS = [
+    lambda n: "9" * n, lambda n: "9" * n + "x", lambda n: "9" * n + ".", lambda n: "9" * n + ".5",
+    lambda n: "-" + "9" * n, lambda n: "+" + "9" * n + "e", lambda n: "1." + "9" * n + "e+",
+    lambda n: "." + "9" * n + "-", lambda n: "0x" + "f" * n, lambda n: "0x" + "f" * n + "g", lambda n: "1e" + "9" * n,
+    lambda n: "0." + "0" * n + "1", lambda n: "9" * n + "e" + "9" * n, lambda n: "1" * n + "..", lambda n: "a" * n,
+    lambda n: "1" + "a" * n, lambda n: "-" * n, lambda n: "." * n, lambda n: "1e-" + "9" * n,
+    lambda n: "nan" + "9" * n, lambda n: "0" * n + "1", lambda n: "١" * n]
 
 
 _SCENE_SLOTS = [
@@ -81,6 +93,11 @@ def long_tokens(rng: random.Random, reader: str, max_len: int = 100_000) -> tupl
     t = _token(rng, n)
     if reader == "scene":
         return f"long-token/scene/{len(t)}", _H + rng.choice(_SCENE_SLOTS).format(t=t)
+    if reader == "fba":
+        seed = rng.choice(_fba_seeds())
+        i = rng.randrange(len(seed) + 1)
+        run = bytes([rng.choice([0x00, 0xFF, 0x55, 0x01, 0xB1])]) * n
+        return f"long-token/fba/{n}", seed[:i] + run + seed[i:]
     return f"long-token/fap/{len(t)}", rng.choice(_FAP_SLOTS).format(t=t).encode("utf-8")
 
 
@@ -134,25 +151,75 @@ def amplifications(rng: random.Random, reader: str) -> tuple[str, bytes | str]:
             return f"amplify/borders/{t}x{b}", border_bomb(t, b)
         n = rng.choice([10, 1000, 100_000])
         return f"amplify/deep-mf/{n}", _H + "Group { children [ " + "Group { } " * n + "] }"
+    if reader == "fba":
+        k, n = rng.randrange(3), rng.choice(_FBA_AMP_N)
+        return _fba_amp(k, n)
     k = rng.randrange(6)
+    n = rng.choice(_FAP_AMP_N[k])
+    return _fap_amp(k, n, rng.choice(_BLANKS) if k == 2 else b"\n")
+
+
+_FAP_AMP_N = ([69, 1000, 10 ** 5, 2 * 10 ** 6], [100, 10 ** 5, 2 * 10 ** 6], [10 ** 4, 10 ** 6, 4 * 10 ** 6],
+              [1 << 20, (1 << 24) + 10], [10, 1000, 200_000], [10, 10 ** 4, 10 ** 6])
+_BLANKS = [b"\n", b"\r\n", b" \n", b"#\n"]
+
+
+def _fap_amp(k: int, n: int, blank: bytes = b"\n") -> tuple[str, bytes]:
+    """.fap amplification ``k`` of size ``n`` (``blank``: the line of the blank-line flood)."""
     if k == 0:
-        n = rng.choice([69, 1000, 10 ** 5, 2 * 10 ** 6])
         return f"amplify/mask-line/{n}", ("2.1 x 25 1\n" + "0 " * n + "\n0\n").encode()
     if k == 1:
-        n = rng.choice([100, 10 ** 5, 2 * 10 ** 6])
         return f"amplify/value-line/{n}", ("2.1 x 25 1\n" + _MASK3 + "\n0" + " 1" * n + "\n").encode()
     if k == 2:
-        n = rng.choice([10 ** 4, 10 ** 6, 4 * 10 ** 6])
-        return f"amplify/blank-lines/{n}", b"2.1 x 25 1\n" + rng.choice([b"\n", b"\r\n", b" \n", b"#\n"]) * n
+        return f"amplify/blank-lines/{n}", b"2.1 x 25 1\n" + blank * n
     if k == 3:
-        n = rng.choice([1 << 20, (1 << 24) + 10])
         return f"amplify/long-line/{n}", b"2.1 x 25 1\n#" + b"c" * n + b"\n" + _MASK3.encode() + b"\n0 5\n"
     if k == 4:
-        n = rng.choice([10, 1000, 200_000])
         rec = ("1" + " 0" * 67 + "\n{f} 0\n")
         return f"amplify/records/{n}", ("2.1 x 25 1\n" + "".join(rec.format(f=f) for f in range(n))).encode()
-    n = rng.choice([10, 10 ** 4, 10 ** 6])
     return f"amplify/header-name/{n}", ("2.1 " + "n " * n + "25 1\n" + _MASK3 + "\n0 5\n").encode()
+
+
+_FBA_AMP_N = (10, 10 ** 3, 10 ** 5)
+
+
+def _fba_amp(k: int, n: int) -> tuple[str, bytes]:
+    """FBA amplification ``k`` of size ``n``: a skip-chunk flood (n bytes of 15-chunks in one plane header),
+    n // 1000 copies of a 12-plane stream, or n zero bytes after the start code (start-code emulation)."""
+    start = b"\x00\x00\x01\xba"
+    end = b"\x00\x00\x01\xb1"
+    if k == 0:
+        # is_intra 1, mask 01, is_frame_rate 0, is_time_code 0, skip_frames 1 (6 bits: 101001), then 1-bits
+        return f"amplify/fba-skip-flood/{n}", start + bytes([0b10100111]) + b"\xff" * n + end
+    if k == 1:
+        seed = _fba_seeds()[0]
+        return f"amplify/fba-planes/{n}", seed[:-4] + (b"\x00\x00\x01\xbb" + seed[4:-4]) * max(1, n // 1000) + end
+    return f"amplify/fba-zeros/{n}", start + b"\x00" * n + end
+
+
+def amplification_sweep(reader: str) -> Iterator[tuple[str, bytes | str]]:
+    """Every distinct input of :func:`amplifications` for ``reader`` once (the generator's finite set)."""
+    if reader == "scene":
+        for lv in range(4, 23):
+            for n in (3, 50, 500, 2000):
+                yield f"amplify/use-bomb/{lv}x{n}", use_bomb(lv, n)
+            for n in (3, 50, 500):
+                yield f"amplify/proto-bomb/{lv}x{n}", proto_bomb(lv, n)
+        for tb in range(1, 11):
+            for b in (2, 100, 5000, 50_000):
+                yield f"amplify/borders/{tb}x{b}", border_bomb(tb, b)
+        for n in (10, 1000, 100_000):
+            yield f"amplify/deep-mf/{n}", _H + "Group { children [ " + "Group { } " * n + "] }"
+        return
+    if reader == "fba":
+        for k in range(3):
+            for n in _FBA_AMP_N:
+                yield _fba_amp(k, n)
+        return
+    for k, sizes in enumerate(_FAP_AMP_N):
+        for n in sizes:
+            for blank in (_BLANKS if k == 2 else [b"\n"]):
+                yield _fap_amp(k, n, blank)
 
 
 # ------------------------------------------------------------------------------------------------ mutations
@@ -163,6 +230,16 @@ def mutations(rng: random.Random, reader: str) -> tuple[str, bytes | str]:
         from .scene import _fuzz as sf
 
         text = sf.mutate(rng.choice(_scene_seeds()), rng)
+    elif reader == "fba":
+        from .fba import _fuzz as bf
+
+        if _NP.get("rng") is not rng:             # one numpy generator per random.Random, seeded from it
+            _NP["rng"], _NP["np"] = rng, np.random.default_rng(rng.getrandbits(32))
+        nrng = _NP["np"]
+        text = bf.mutate(rng.choice(_fba_seeds()), nrng)
+        if rng.random() < 0.3:
+            text = bf.mutate(text, nrng)
+        return "mutation/" + reader, text
     else:
         from .fap import _fuzz as ff
 
@@ -179,6 +256,7 @@ def mutations(rng: random.Random, reader: str) -> tuple[str, bytes | str]:
 
 
 _SEEDS: dict[str, list] = {}
+_NP: dict[str, object] = {}
 
 
 def _scene_seeds() -> list[str]:
@@ -195,6 +273,14 @@ def _fap_seeds(rng: random.Random) -> list[str]:
 
         _SEEDS["fap"] = ff.seeds(random.Random(0))
     return _SEEDS["fap"]
+
+
+def _fba_seeds() -> list[bytes]:
+    if "fba" not in _SEEDS:
+        from .fba import _fuzz as bf
+
+        _SEEDS["fba"] = bf.seeds()
+    return _SEEDS["fba"]
 
 
 GENERATORS = {"long-token": long_tokens, "amplify": amplifications, "mutation": mutations}
@@ -251,32 +337,51 @@ def _read_fap_pipe(data: bytes | str) -> None:
         pass
 
 
-_READ = {"scene": _read_scene, "fap": _read_fap, "fap-pipe": _read_fap_pipe}
+def _read_fba(data: bytes | str) -> None:
+    from .fba import read_fba
+
+    read_fba(data.encode("utf-8", "surrogatepass") if isinstance(data, str) else data, range_check="lenient")
+
+
+_READ = {"scene": _read_scene, "fap": _read_fap, "fap-pipe": _read_fap_pipe, "fba": _read_fba}
 _LIMIT_RE = re.compile(r"(max_\w+|memory budget|MAX_LINE|limited to \d+ characters|longer than \d+)")
 
 
 def run_one(reader: str, data: bytes | str, slow_s: float = 2.0) -> tuple[str, str | None]:
     """(outcome class, finding report or None) of one input through ``reader``."""
-    t0 = time.process_time()             # CPU time: a stall is work, not the load of a shared machine
-    finding = None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with limits_override(memory_budget=FUZZ_BUDGET):
+            return _classify(reader, data, slow_s)
+
+
+def _outcome(reader: str, data: bytes | str) -> tuple[str, str | None]:
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            with limits_override(memory_budget=FUZZ_BUDGET):
-                _READ[reader](data)
-        outcome = "ok"
+        _READ[reader](data)
+        return "ok", None
     except LimitError as e:
         m = _LIMIT_RE.search(e.msg)
-        outcome = f"LimitError[{m.group(1) if m else '?'}]"
+        return f"LimitError[{m.group(1) if m else '?'}]", None
     except Mpeg4faError as e:
-        outcome = type(e).__name__
+        return type(e).__name__, None
     except Exception as e:  # noqa: BLE001 - the findings
-        outcome = f"FOREIGN {type(e).__name__}"
-        finding = f"{type(e).__name__}: {str(e)[:300]}\n{traceback.format_exc(limit=-4)}"
-    dt = time.process_time() - t0
+        return (f"FOREIGN {type(e).__name__}",
+                f"{type(e).__name__}: {str(e)[:300]}\n{traceback.format_exc(limit=-4)}")
+
+
+def _classify(reader: str, data: bytes | str, slow_s: float) -> tuple[str, str | None]:
+    """run_one inside the caller's warning filter and budget.  The wall clock (no system call) screens for a
+    stall; an input over the limit is read again under CPU time, which decides (a stall is work, not the load
+    of a shared machine)."""
+    t0 = time.perf_counter()
+    outcome, finding = _outcome(reader, data)
     limit = slow_s * max(1.0, len(data) / 1e6)          # linear work is allowed: slow_s per MB
-    if finding is None and dt > limit:
-        outcome, finding = "SLOW", f"{dt:.2f} s for {len(data)} characters (limit {limit:.1f} s)"
+    if finding is None and time.perf_counter() - t0 > limit:
+        c0 = time.process_time()
+        _outcome(reader, data)
+        dt = time.process_time() - c0
+        if dt > limit:
+            outcome, finding = "SLOW", f"{dt:.2f} s for {len(data)} characters (limit {limit:.1f} s)"
     return outcome, finding
 
 
@@ -310,23 +415,18 @@ class Report:
 
 
 def run(n: int | None = None, seconds: float | None = None, seed: int = 0, readers=READERS,
-        weights: tuple[float, float, float] = (0.2, 0.05, 0.75), slow_s: float = 2.0) -> Report:
-    """Fuzz ``readers`` in turn until ``n`` inputs per reader or ``seconds`` have passed."""
+        weights: tuple[float, float, float] = (0.2, 0.05, 0.75), slow_s: float = 2.0, sweep: bool = False) -> Report:
+    """Fuzz ``readers`` in turn until ``n`` inputs per reader or ``seconds`` have passed.  ``sweep``: first
+    every amplification input once per reader (:func:`amplification_sweep`), then long tokens and mutations
+    only (the long run's mode: amplification inputs are few and each costs ~10-100 ms)."""
     rng = random.Random(seed)
     rep = Report()
     t0 = time.perf_counter()
     gens = list(GENERATORS)
     i = 0
-    while True:
-        if n is not None and min(sum(rep.inputs[(r, g)] for g in gens) for r in readers) >= n:
-            break
-        if seconds is not None and time.perf_counter() - t0 > seconds:
-            break
-        reader = readers[i % len(readers)]
-        i += 1
-        g = rng.choices(gens, weights)[0]
-        label, data = GENERATORS[g](rng, reader)
-        outcome, finding = run_one(reader, data, slow_s)
+
+    def one(reader: str, g: str, label: str, data: bytes | str) -> None:
+        outcome, finding = _classify(reader, data, slow_s)
         rep.inputs[(reader, g)] += 1
         rep.classes[outcome] += 1
         if finding is not None:
@@ -334,6 +434,30 @@ def run(n: int | None = None, seconds: float | None = None, seed: int = 0, reade
             if len(rep.findings) < 50:
                 rep.findings.append((f"{reader} {label}", data if isinstance(data, str) else data.decode("latin-1"),
                                      finding))
+
+    def done() -> bool:
+        if n is not None and min(sum(rep.inputs[(r, g)] for g in gens) for r in readers) >= n:
+            return True
+        return seconds is not None and time.perf_counter() - t0 > seconds
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with limits_override(memory_budget=FUZZ_BUDGET):
+            if sweep:
+                weights = (weights[0], 0.0, weights[2])
+                pending = [(r, amplification_sweep(r)) for r in readers]
+                while pending and not (seconds is not None and time.perf_counter() - t0 > seconds):
+                    reader, it = pending.pop(0)       # the readers in turn
+                    item = next(it, None)
+                    if item is not None:
+                        one(reader, "amplify", *item)
+                        pending.append((reader, it))
+            while not done():
+                reader = readers[i % len(readers)]
+                i += 1
+                g = rng.choices(gens, weights)[0]
+                label, data = GENERATORS[g](rng, reader)
+                one(reader, g, label, data)
     rep.seconds = time.perf_counter() - t0
     return rep
 

@@ -407,3 +407,43 @@ def test_encoder_kernel_gives_the_same_bytes():
         a = encode_fba(s, quant=q, intra_every=200)
         b = encode_fba(s, quant=q, intra_every=200, kernel=False)
         assert a[0] == b[0] and a[1] == b[1]
+
+
+def test_default_quant_codes_a_talking_head_under_2_kbit():
+    """Issue 21's goal at the writers' default fap_quant (16): ~26 lip/jaw FAPs at 25 fps in <= 2 kbit/s, one
+    intra plane per second; the largest error is half a step, QP_f * 16 / 2 (the §7.4 quantiser)."""
+    from mpeg4fa import spec
+    from mpeg4fa.cli.demo_cmd import FALLBACK_TIMINGS
+    from mpeg4fa.fba.tables import DEFAULT_QUANT
+    from mpeg4fa.speech import lipsync, parse_timings
+
+    rows = [line.split() for line in FALLBACK_TIMINGS.splitlines()]
+    text = "".join(f"{p} {float(a) + 1.4 * k:.2f} {float(b) + 1.4 * k:.2f}\n" for k in range(15) for p, a, b in rows)
+    s = lipsync(parse_timings(text, "t.txt"), fps=25.0)
+    moving = np.flatnonzero(s.mask[:, 2:].any(axis=0)) + 3
+    assert DEFAULT_QUANT == 16 and 20 <= moving.size <= 30
+    data, rec = encode_fba(s)
+    assert read_fba(data) == rec
+    assert 8 * len(data) / s.duration <= 2000
+    for f in moving:
+        err = np.abs(rec.values[:, f - 1] - s.values[:, f - 1]).max()
+        assert err <= spec.fap(int(f)).quant_step * 16 / 2 + 1e-3, f
+    fine, _ = encode_fba(s, quant=1)
+    assert len(fine) > 1.8 * len(data)          # quant 1: the near-lossless stream, about twice the rate
+
+
+def test_inter_bound_tables_are_sent_each_when_it_pays():
+    """§7.6 lets an intra plane send the inter max and min tables separately.  FAP 3 rising +10 levels a frame
+    (quant 1, QP 4) with drops of -290 levels: a fitted max table (m = 1: 60 instead of the default 360; 99
+    symbols of alphabet 421 instead of 721 save ~76 bits, the table costs 18 markers + 5) pays; a fitted min
+    table would be m = 5 (300 instead of 360: ~20 bits saved, less than its 23) and is not sent.  The flags
+    follow the intra header (32 start + 18 + skip 1 + fap_quant 5 + groups 46 + gender + coding_type = bit
+    104): 0 0 1 0."""
+    v = (np.arange(100) % 30) * 40.0                  # +10 levels a frame, a drop of -290 levels every 30
+    s = FapStream.empty(100, fps=25.0)
+    s.set_fap(3, v)
+    data, rec = encode_fba(s, quant=1, intra_every=100)
+    assert read_fba(data) == rec
+    assert np.allclose(rec.values[:, 2], v)
+    bits = "".join(f"{b:08b}" for b in data)
+    assert bits[104:108] == "0010"

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import io
 import os
+import random
 import subprocess
 import sys
 import threading
@@ -453,3 +454,33 @@ def test_each_generator_class(generator, reader):
     for label, data in H.inputs_of(generator, reader, 6, seed=zlib.crc32(f"{generator}/{reader}".encode())):
         outcome, finding = H.run_one(reader, data, slow_s=3.0)
         assert finding is None, (label, outcome, finding)
+
+
+def test_amplification_sweep_is_the_generators_whole_set():
+    """run(sweep=True) takes every amplification input once: the sweep holds every input the random
+    generator draws (its finite set), each once."""
+    def key(label, data):
+        return label, zlib.crc32(data.encode() if isinstance(data, str) else data)
+
+    for reader in H.READERS:
+        swept = [key(*x) for x in H.amplification_sweep(reader)]
+        assert len(swept) == len(set(swept)), reader
+        have = set(swept)
+        rng = random.Random(7)
+        for _ in range(20):
+            label, data = H.amplifications(rng, reader)
+            assert key(label, data) in have, (reader, label)
+
+
+def test_sweep_run_counts_and_finds_nothing():
+    rep = H.run(n=30, seed=3, readers=("fba",), sweep=True, slow_s=3.0)
+    assert rep.n_findings == 0, rep.text()
+    assert rep.inputs[("fba", "amplify")] == len(list(H.amplification_sweep("fba")))
+    assert rep.inputs[("fba", "long-token")] + rep.inputs[("fba", "mutation")] >= 30 - rep.inputs[("fba", "amplify")]
+
+
+def test_piped_fap_beyond_the_memory_spool():
+    """A piped .fap larger than the in-memory spool (1 MiB) rolls over to a file and reads the same."""
+    text = "2.1 big 25 0\n" + "".join(f"{H._MASK3}\n{f} 5\n" for f in range(8000))
+    assert len(text) > 1 << 20
+    assert read_fap(H.Pipe(text.encode())) == parse_fap(text)

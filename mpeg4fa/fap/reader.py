@@ -333,13 +333,18 @@ def _seekable(f: IO) -> bool:
         return False
 
 
+#: bytes of a piped input kept in memory before the spool becomes a temporary file
+_SPOOL_MEMORY = 1 << 20
+
+
 @contextlib.contextmanager
 def _binary_input(obj: str | os.PathLike | IO, source: str) -> Iterator[tuple[IO[bytes], str]]:
     """(seekable binary file at the start of the data, codec per D14.1) for a path or a file object.
 
     Pipes, sockets and other unseekable inputs (``mpeg4fa decode <(cat x.fap)``) and text-mode file objects
-    are first copied to an anonymous temporary file, piece by piece (O(piece) memory); the codec needs one
-    pass over the data (D14.1) before the records are read."""
+    are first copied to an anonymous temporary file, piece by piece (O(piece) memory; the first
+    ``_SPOOL_MEMORY`` bytes stay in memory, so a small piped input costs no file); the codec needs one pass over
+    the data (D14.1) before the records are read."""
     with contextlib.ExitStack() as stack:
         if isinstance(obj, (str, os.PathLike)):
             try:
@@ -350,7 +355,7 @@ def _binary_input(obj: str | os.PathLike | IO, source: str) -> Iterator[tuple[IO
             f = obj
         text = isinstance(f, io.TextIOBase)
         if text or not _seekable(f):
-            spool = stack.enter_context(tempfile.TemporaryFile())
+            spool = stack.enter_context(tempfile.SpooledTemporaryFile(max_size=_SPOOL_MEMORY))
             run, lno = 0, 1                    # bytes since the last line end: a hostile endless line is
             while True:                        # refused while copying, not after
                 block = _read(f, _READ_SIZE, source)

@@ -18,6 +18,7 @@ from typing import IO
 from ..errors import ParseError, ValidationError
 from ..fap import FapStream
 from .reader import FbaInfo, is_fba, iter_fba, read_fba
+from .tables import DEFAULT_QUANT
 
 #: Output formats of :func:`write_stream`.
 STREAM_FORMATS = ("fap", "fba")
@@ -77,7 +78,8 @@ def stream_format(path: str | os.PathLike, fmt: str | None = None) -> str:
     return "fba" if os.fspath(path).lower().endswith(".fba") else "fap"
 
 
-def write_stream(stream: FapStream, path: str | os.PathLike, *, fmt: str | None = None, quant: int = 1,
+def write_stream(stream: FapStream, path: str | os.PathLike, *, fmt: str | None = None,
+                 quant: int = DEFAULT_QUANT,
                  intra_every: int | None = None, alphabet_defaults: str = "per_intra",
                  reconstructed: str | os.PathLike | None = None) -> FapStream:
     """Write ``stream`` as .fap text or as an FBA bitstream (:func:`stream_format`), atomically.  Returns what

@@ -75,6 +75,13 @@ def divide(value: int, fap_quant: int) -> int:
     return value // fap_quant if fap_quant else value
 
 
+#: The writers' default fap_quant (issue 21): a talking-head stream of ~26 lip/jaw FAPs at 25 fps codes in
+#: < 2 kbit/s (1 intra plane per second); the largest reconstruction error is QP_f·16/2 units of FAP f (16 for
+#: the lips, 32 MNS for the jaw, 8 for the tongue).  Quant 1 codes the same stream near-losslessly (<= QP_f/2)
+#: at about 4.3 kbit/s: with fresh adaptive models at every intra plane each moving FAP then costs ~6 bits.
+DEFAULT_QUANT = 16
+
+
 @lru_cache(maxsize=64)
 def default_bounds(fap_quant: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(intra_max, intra_min, inter_max, inter_min), each (69,) int64 in symbols (min <= 0 <= max), the

@@ -38,7 +38,7 @@ from . import _kernel
 from .arith import adaptive, encode_segment
 from .reader import ALPHABET_DEFAULTS
 from .tables import (
-    END_CODE, GROUPS, LOW_FAPS, MARKERS, MAX_BOUND_M, OBJECT_START, QP, RANGE_DELTA, REWIND, ZERO_RUN,
+    DEFAULT_QUANT, END_CODE, GROUPS, LOW_FAPS, MARKERS, MAX_BOUND_M, OBJECT_START, QP, RANGE_DELTA, REWIND, ZERO_RUN,
     bound_from_m, decoded_fps, default_bounds, frame_rate_fields, high_bound, nearest_frame_rate_fields,
 )
 
@@ -291,19 +291,20 @@ class _Encoder:
         lev = quantise(self.vals[i, low - 1], steps)
         send_max = variant > 0 or bool((lev > imax[low]).any())
         send_min = variant > 0 or bool((lev < imin[low]).any())
-        fit = self._fit_inter(i, m, low, steps) if (self.fit and low.size) else None
+        fit_max, fit_min = self._fit_inter(i, m, low, steps) if (self.fit and low.size) else (None, None)
         self.put(int(send_max), 1)
         self.put(int(send_min), 1)
-        self.put(int(fit is not None), 1)
-        self.put(int(fit is not None), 1)
+        self.put(int(fit_max is not None), 1)
+        self.put(int(fit_min is not None), 1)
         for table, sign, send in ((imax, 1, send_max), (imin, -1, send_min)):
             if not send:
                 continue
             need = {int(f): max(int(abs(table[f])), int(max(sign * lv, 0))) for f, lv in zip(low, lev)}
             self._table(m, table, sign, {f: min(MAX_BOUND_M, _m_for(need[f], fq) + variant) for f in need})
-        if fit is not None:
-            self._table(m, pmax, 1, fit[0])
-            self._table(m, pmin, -1, fit[1])
+        if fit_max is not None:
+            self._table(m, pmax, 1, fit_max)
+        if fit_min is not None:
+            self._table(m, pmin, -1, fit_min)
         lev = np.clip(lev, imin[low], imax[low])
         b = self.hb
         hq = self.hq
@@ -373,34 +374,50 @@ class _Encoder:
         self.out += "".join(parts).encode().translate(_TR)
 
     def _fit_inter(self, i: int, m: np.ndarray, low: np.ndarray, steps: np.ndarray):
-        """Inter bounds fitted to the differences of the planes this intra plane governs (until the next
-        forced intra plane), as (m_max, m_min) per FAP, or None when sending them would not pay (§7.6 lets
-        an intra plane send new inter bounds; the adaptive models then start from smaller alphabets)."""
+        """New inter bounds for the planes this intra plane governs (until the next forced intra plane), as
+        (m_max, m_min): each a dict FAP -> m fitted to the largest difference, or None where the default
+        table is kept (§7.6 lets an intra plane send each of the two inter tables).  The choice is the cheapest
+        of the four in bits: a sent table costs its markers and 5 bits per masked FAP; the inter symbols of a
+        fresh adaptive model of n symbols cost sum_k log2((n + k) / (1 + c_k)) over its L symbols (c_k: earlier
+        equal symbols, the same for every alphabet), so an alphabet of n costs sum_{k<L} log2(n + k) plus a
+        term that does not depend on the choice."""
         T = self.mask.shape[0]
         j = min(T, i + self.every)
         same = np.flatnonzero((self.mask[i + 1:j] != m).any(axis=1))
         if same.size:
             j = i + 1 + int(same[0])
         if j - i < 2:
-            return None
+            return None, None
         lv = quantise(self.vals[i:j, low - 1], steps)
         d = np.diff(lv, axis=0)
         hi = np.maximum(d.max(axis=0), 0)
         lo = np.maximum(-d.min(axis=0), 0)
-        fq = self.fq
+        fq = max(self.fq, 1)
         # smallest m with m·60 // fq >= bound  <=>  m·60 >= bound·fq (fq 0: divisor 1)
-        mh_a = np.minimum(MAX_BOUND_M, -(-hi * max(fq, 1) // RANGE_DELTA))
-        ml_a = np.minimum(MAX_BOUND_M, -(-lo * max(fq, 1) // RANGE_DELTA))
-        mh, ml = mh_a.tolist(), ml_a.tolist()
+        mh_a = np.minimum(MAX_BOUND_M, -(-hi * fq // RANGE_DELTA))
+        ml_a = np.minimum(MAX_BOUND_M, -(-lo * fq // RANGE_DELTA))
         pmax, pmin = self.bounds[2], self.bounds[3]  # type: ignore[index]
-        n_old = (pmax[low] - pmin[low] + 1).astype(np.float64)
-        n_new = (mh_a * RANGE_DELTA // max(fq, 1) + ml_a * RANGE_DELTA // max(fq, 1) + 1).astype(np.float64)
-        saved = 0.5 * (j - i - 1) * float(np.sum(np.log2(n_old) - np.log2(n_new)))
-        cost = 2 * (18 + 5 * low.size)
-        if saved <= cost:
-            return None
+        hi_opts = [(None, pmax[low].astype(np.int64)), (mh_a, mh_a * RANGE_DELTA // fq)]
+        lo_opts = [(None, -pmin[low].astype(np.int64)), (ml_a, ml_a * RANGE_DELTA // fq)]
+        ks = np.arange(j - i - 1, dtype=np.float64)[:, None]
+        table_bits = _N_MARKERS + 5 * low.size
+        best = None
+        for mh, bh in hi_opts:
+            if mh is None and (bh < hi).any():
+                continue                      # the default would not hold a difference: an intra plane
+            for ml, bl in lo_opts:
+                if ml is None and (bl < lo).any():
+                    continue
+                n = (bh + bl + 1).astype(np.float64)
+                bits = float(np.log2(n[None, :] + ks).sum()) + table_bits * ((mh is not None) + (ml is not None))
+                if best is None or bits < best[0]:
+                    best = (bits, mh, ml)
+        if best is None:
+            return None, None
         fs = [int(f) for f in low]
-        return dict(zip(fs, mh)), dict(zip(fs, ml))
+        _, mh, ml = best
+        return (None if mh is None else dict(zip(fs, mh.tolist())),
+                None if ml is None else dict(zip(fs, ml.tolist())))
 
     def _inter(self, i: int, lev: np.ndarray) -> None:
         b = self.hb
@@ -444,6 +461,7 @@ class _Encoder:
 
 
 _PREFIX_BITS = bytes([0] * 23 + [1])
+_N_MARKERS = int(np.count_nonzero(MARKERS))
 _TR = bytes.maketrans(b"01", b"\x00\x01")
 
 
@@ -462,11 +480,12 @@ def _check_args(stream: FapStream, quant: int, intra_every: int | None, alphabet
     return int(intra_every)
 
 
-def encode_fba(stream: FapStream, *, quant: int = 1, intra_every: int | None = None,
+def encode_fba(stream: FapStream, *, quant: int = DEFAULT_QUANT, intra_every: int | None = None,
                alphabet_defaults: str = "per_intra", kernel: bool = True) -> tuple[bytes, FapStream]:
     """Code ``stream`` as an FBA bitstream: (bytes, reconstructed FapStream), where the reconstruction is
     exactly what :func:`~mpeg4fa.fba.read_fba` returns for those bytes (with the same
-    ``alphabet_defaults``).  ``quant``: fap_quant 0..31 (0 = steps of 1 FAP unit); ``intra_every``: planes
+    ``alphabet_defaults``).  ``quant``: fap_quant 0..31 (default ``DEFAULT_QUANT`` = 16; 1 = the standard's QP
+    steps, near-lossless; 0 = steps of 1 FAP unit); ``intra_every``: planes
     between intra planes (default: one per second).  The stream is checked first (D10: values beyond the
     bitstream limit ±1860·QP are errors).  ``kernel``: code inter segments with the compiled kernel when it is
     built (the same bytes)."""
@@ -483,7 +502,7 @@ def encode_fba(stream: FapStream, *, quant: int = 1, intra_every: int | None = N
     return data, rec
 
 
-def write_fba(stream: FapStream, path: str | os.PathLike, *, quant: int = 1, intra_every: int | None = None,
+def write_fba(stream: FapStream, path: str | os.PathLike, *, quant: int = DEFAULT_QUANT, intra_every: int | None = None,
               alphabet_defaults: str = "per_intra", reconstructed: str | os.PathLike | None = None) -> FapStream:
     """Write ``stream`` to ``path`` as an FBA bitstream (atomically; see :func:`encode_fba`) and return the
     reconstructed stream, so that ``read_fba(path) == write_fba(s, path)``.  ``reconstructed``: also write
