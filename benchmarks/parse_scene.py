@@ -1,6 +1,7 @@
 """Scene parsing speed: a 19,881-vertex (141²) face with 10 FaceDefTables (target: parse ≤ 0.2 s).
 
-Prints the best-of-N parse time, its ratio to the 0.2 s target, and ratios to baselines measured in the same
+Times are CPU seconds of this process (the code is single-threaded; on a shared machine the wall clock
+measures the other jobs).  Prints the best-of-N parse time, its ratio to the 0.2 s target, and ratios to baselines measured in the same
 run on the same numbers: numpy.fromstring of all the scene's numbers as one string (the bulk-conversion floor),
 numpy.loadtxt of them, and a naive token-by-token Python reader (split + float per token). Also times write().
 
@@ -33,9 +34,9 @@ TARGET_S = 0.2
 def best(fn, repeat: int) -> float:
     times = []
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = time.process_time()
         fn()
-        times.append(time.perf_counter() - t)
+        times.append(time.process_time() - t)
     return min(times)
 
 
@@ -70,11 +71,11 @@ def main() -> int:
     print(f"  vs naive split + float() per token      {t_naive * 1000:8.1f} ms: {t_parse / t_naive:.2f} x")
     print(f"write:   {t_write * 1000:8.1f} ms")
     record("parse_scene", f"parse a {n_vert:,}-vertex face with {len(tables)} FaceDefTables ({len(text) / 1e6:.1f} MB)",
-           t_parse * 1000, "ms", goal=f"<= {TARGET_S * 1000:.0f}",
+           t_parse * 1000, "ms CPU", goal=f"<= {TARGET_S * 1000:.0f}",
            detail=f"{t_parse / t_fromstring:.2f}× numpy.fromstring of the same numbers", summary=True)
     record("parse_scene", "parse / numpy.loadtxt of the same numbers", t_parse / t_loadtxt, "×")
     record("parse_scene", "parse / naive split + float() per token", t_parse / t_naive, "×")
-    record("parse_scene", "write the same scene (one repr per float)", t_write * 1000, "ms")
+    record("parse_scene", "write the same scene (one repr per float)", t_write * 1000, "ms CPU")
     return 0
 
 

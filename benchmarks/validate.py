@@ -1,5 +1,6 @@
 """Validation speed: `validate` on a ~10k-vertex model with tables for every FAP, viseme and expression
-(the default model decimated with `simplify`), goal < 2 s including parsing.  Prints the time, the share
+(the default model decimated with `simplify`), goal < 2 s including parsing, in CPU seconds of this process
+(the machine may be shared).  Prints the time, the share
 of each stage and the ratio to the goal."""
 
 from __future__ import annotations
@@ -37,12 +38,12 @@ def main() -> None:
         save(scene, path)
         times = []
         for _ in range(args.repeat):
-            t = time.perf_counter()
+            t = time.process_time()
             findings = validate(path)
-            times.append(time.perf_counter() - t)
-        t = time.perf_counter()
+            times.append(time.process_time() - t)
+        t = time.process_time()
         load(path)
-        parse = time.perf_counter() - t
+        parse = time.process_time() - t
     best = min(times)
     errors = sum(f.severity == "error" for f in findings)
     warnings = sum(f.severity == "warning" for f in findings)
@@ -50,7 +51,7 @@ def main() -> None:
     print(f"validate: best {best:.3f} s of {args.repeat} (parse {parse:.3f} s of it); "
           f"{errors} errors, {warnings} warnings")
     print(f"ratio to the 2 s goal: {best / 2.0:.2f} ({'met' if best < 2.0 else 'NOT met'})")
-    record("validate", f"validate a {n:,}-vertex model with {len(model.tables)} FaceDefTables", best, "s",
+    record("validate", f"validate a {n:,}-vertex model with {len(model.tables)} FaceDefTables", best, "s CPU",
            goal="< 2", detail=f"parse {parse:.2f} s of it; best of {args.repeat}", summary=True)
 
 

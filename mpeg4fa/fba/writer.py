@@ -10,7 +10,9 @@ Coding choices (what the decoder of :mod:`.reader` reads back exactly):
 - each intra plane sends the frame rate (D15.7) and the skipped frame slots (D15.8); never a time code;
 - the quantiser of §7.4 (level 0 if |v| <= step/2, else ⌊(|v| + step/2)/step⌋ with the sign restored), step
   QP[f]·quant (1 when quant = 0), blend/intensities with step quant; new intra bounds are sent when a level
-  leaves the default alphabet (§7.6), levels beyond the largest bound (m = 31) are clamped to it;
+  leaves the default alphabet (§7.6), levels beyond the largest bound (m = 31) are clamped to it; the inter
+  max and min tables fitted to the governed planes' differences are sent each when it saves bits (exact cost
+  of a fresh adaptive model, :meth:`_Encoder._fit_inter`); the default ``quant`` is ``DEFAULT_QUANT`` (16);
 - FAP 2 in the decoder's order (never VIS-ENC's slot swap, D15.10).
 
 Start-code emulation (D15.9).  The arithmetic coder stuffs a 1 after 22 zeros inside its segments.  Two
