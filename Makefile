@@ -46,6 +46,7 @@ fuzz: $(STAMP)
 	$(PY) benchmarks/fuzz_scene.py --seconds $(FUZZ_SECONDS)
 	$(PY) benchmarks/fuzz_fap.py --seconds $(FUZZ_SECONDS)
 	$(PY) benchmarks/fuzz_hostile.py --seconds $(FUZZ_SECONDS)
+	$(PY) benchmarks/fuzz_fba.py --seconds $(FUZZ_SECONDS)
 
 conformance-regen: $(STAMP)
 	$(PY) conformance/regen.py

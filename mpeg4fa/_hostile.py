@@ -185,7 +185,7 @@ _FBA_AMP_N = (10, 10 ** 3, 10 ** 5)
 
 def _fba_amp(k: int, n: int) -> tuple[str, bytes]:
     """FBA amplification ``k`` of size ``n``: a skip-chunk flood (n bytes of 15-chunks in one plane header),
-    n // 1000 copies of a 12-plane stream, or n zero bytes after the start code (start-code emulation)."""
+    1, 10 or 100 copies of a 12-plane stream, or n zero bytes after the start code (start-code emulation)."""
     start = b"\x00\x00\x01\xba"
     end = b"\x00\x00\x01\xb1"
     if k == 0:
@@ -193,7 +193,8 @@ def _fba_amp(k: int, n: int) -> tuple[str, bytes]:
         return f"amplify/fba-skip-flood/{n}", start + bytes([0b10100111]) + b"\xff" * n + end
     if k == 1:
         seed = _fba_seeds()[0]
-        return f"amplify/fba-planes/{n}", seed[:-4] + (b"\x00\x00\x01\xbb" + seed[4:-4]) * max(1, n // 1000) + end
+        copies = {10: 1, 1000: 10}.get(n, 100)          # 12 planes each (~0.3 ms of pure-Python decode a plane)
+        return f"amplify/fba-planes/{copies}", seed[:-4] + (b"\x00\x00\x01\xbb" + seed[4:-4]) * copies + end
     return f"amplify/fba-zeros/{n}", start + b"\x00" * n + end
 
 
