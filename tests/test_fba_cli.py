@@ -134,3 +134,10 @@ def test_batch_retarget_equals_retarget_alone(tmp_path):
     ok("retarget", "s.fap", "-o", "alone.json", "--to", "oculus", cwd=tmp_path)
     ok("batch", "retarget", "s.fap", "--out", "out", "--to", "oculus", "-q", cwd=tmp_path)
     assert (tmp_path / "out" / "s.json").read_bytes() == (tmp_path / "alone.json").read_bytes()
+
+
+def test_cli_default_quant_is_the_writers():
+    from mpeg4fa.cli._fba import DEFAULT_QUANT as CLI_DEFAULT
+    from mpeg4fa.fba.tables import DEFAULT_QUANT
+
+    assert CLI_DEFAULT == DEFAULT_QUANT == 16

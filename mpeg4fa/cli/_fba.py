@@ -19,12 +19,15 @@ def fba_read_options(f):
     return f
 
 
+#: the writers' default fap_quant, mpeg4fa.fba.tables.DEFAULT_QUANT (a literal here, so that the option
+#: tables import no numpy; tests/test_fba_cli.py checks that the two agree)
+DEFAULT_QUANT = 16
+
+
 def fba_write_options(f):
     """``--quant`` and ``--intra-every`` for bitstream output."""
     f = click.option("--intra-every", type=click.IntRange(1), default=None,
                      help="FBA output: planes between intra planes (default: one per second).")(f)
-    from ..fba.tables import DEFAULT_QUANT
-
     f = click.option("--quant", type=click.IntRange(0, 31), default=DEFAULT_QUANT, show_default=True,
                      help="FBA output: fap_quant 0..31, scaling each FAP's quantiser step (1: the standard's steps, "
                           "near-lossless; 0 = steps of 1 unit).")(f)
