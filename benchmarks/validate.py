@@ -1,7 +1,8 @@
 """Validation speed: `validate` on a ~10k-vertex model with tables for every FAP, viseme and expression
-(the default model decimated with `simplify`), goal < 2 s including parsing; and (issue 20) the one-shot
-``mpeg4fa validate models/default_face.wrl.gz`` in a fresh process (start-up included) on the default model
-(20,711 vertices), goal < 2 s.  Prints the times, the CPU and the ratios to the goals."""
+(the default model decimated with `simplify`), goal < 2 s including parsing, in CPU seconds of this process
+(the machine may be shared); and (issue 20) the one-shot ``mpeg4fa validate models/default_face.wrl.gz`` in a
+fresh process (start-up included) on the default model (20,711 vertices), goal < 2 s.  Prints the times, the
+share of each stage, the CPU and the ratios to the goals."""
 
 from __future__ import annotations
 
@@ -13,8 +14,9 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
+sys.path.insert(0, str(Path(__file__).resolve().parent))   # benchmarks/_machine.py, _record.py
 from _machine import describe  # noqa: E402
+from _record import record  # noqa: E402
 
 
 def main() -> None:
@@ -40,12 +42,12 @@ def main() -> None:
         save(scene, path)
         times = []
         for _ in range(args.repeat):
-            t = time.perf_counter()
+            t = time.process_time()
             findings = validate(path)
-            times.append(time.perf_counter() - t)
-        t = time.perf_counter()
+            times.append(time.process_time() - t)
+        t = time.process_time()
         load(path)
-        parse = time.perf_counter() - t
+        parse = time.process_time() - t
     best = min(times)
     errors = sum(f.severity == "error" for f in findings)
     warnings = sum(f.severity == "warning" for f in findings)
@@ -53,6 +55,8 @@ def main() -> None:
     print(f"validate: best {best:.3f} s of {args.repeat} (parse {parse:.3f} s of it); "
           f"{errors} errors, {warnings} warnings")
     print(f"ratio to the 2 s goal: {best / 2.0:.2f} ({'met' if best < 2.0 else 'NOT met'})")
+    record("validate", f"validate a {n:,}-vertex model with {len(model.tables)} FaceDefTables", best, "s CPU",
+           goal="< 2", detail=f"parse {parse:.2f} s of it; best of {args.repeat}", summary=True)
     cli = Path(sys.executable).with_name("mpeg4fa")
     walls, cpus = [], []
     for _ in range(args.repeat):
@@ -65,6 +69,8 @@ def main() -> None:
     w = min(walls)
     print(f"GOAL one-shot `mpeg4fa validate` of the default model (start-up included) < 2 s: best {w:.2f} s wall, "
           f"{min(cpus):.2f} s CPU of {args.repeat} ({'met' if w < 2.0 else 'NOT met'})")
+    record("validate", "one-shot `mpeg4fa validate` of the default model (start-up included)", w, "s wall",
+           goal="< 2", detail=f"{min(cpus):.2f} s CPU; best of {args.repeat}")
     print(describe())
 
 
