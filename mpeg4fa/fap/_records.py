@@ -264,6 +264,7 @@ def slow_chunk(ctx: Context, ml: list[str], mlno: list[int], vl: list[str], vlno
 
 
 def _merge_ranges(ctx: Context, ranges: C.RangeWarnings) -> None:
+    assert ctx.ranges is not None
     ranges.merge_into(ctx.ranges)
 
 
@@ -396,10 +397,10 @@ def fast_block(ctx: Context, b: np.ndarray, lnos: np.ndarray) -> Chunk | None:
     if starts.size and int((ends - starts).max()) > MAX_NUMBER_CHARS:
         return None
     for k in np.flatnonzero(cplx):
-        t = bytes(vb[starts[k]:ends[k]])
-        if not t.isascii():
+        raw = bytes(vb[starts[k]:ends[k]])
+        if not raw.isascii():
             return None
-        t = t.decode("ascii")
+        t = raw.decode("ascii")
         if not NUM_RE.match(t):
             return None
         v = float(t)
@@ -478,7 +479,8 @@ def fast_block(ctx: Context, b: np.ndarray, lnos: np.ndarray) -> Chunk | None:
             tok = int(vfirst[r] + 1 + low_first[r] + rank)
             col = int(starts[tok] - line_start[r]) + 1
             fap_id = int(c) + 1
-            msg = C.range_message(fap_id, float(out.values[r, c]), ctx.range_check)[1]  # type: ignore[index]
+            msg = C.range_text(fap_id, float(out.values[r, c]), ctx.range_check)
+            assert ctx.ranges is not None          # set with the context (Context.start)
             ctx.ranges.add(fap_id, msg, int(vlno[r]), col, int(frames[r]), count=int(rows.size))
     ctx.prev_frame, ctx.prev_line = int(frames[-1]), int(vlno[-1])
     return out

@@ -101,6 +101,12 @@ def range_message(fap_id: int, value: float, range_check: str) -> tuple[str, str
     return None
 
 
+def range_text(fap_id: int, value: float, range_check: str) -> str:
+    """The message of :func:`range_message` for a value known to be outside R_f ("" when it is not)."""
+    m = range_message(fap_id, value, range_check)
+    return m[1] if m is not None else ""
+
+
 def classify_range(vals: np.ndarray, mask: np.ndarray, range_check: str) -> tuple[np.ndarray, np.ndarray]:
     """(error, warning) boolean masks, same shape as ``vals`` ((n, 68) float64 FAP units), for the masked
     low-level values under D10 and ``range_check``.  Columns 0/1 never flag."""
@@ -246,12 +252,12 @@ def check_values(stream, range_check: str = "default") -> list[Diagnostic]:
     if err.any():
         i, c = (int(x) for x in np.argwhere(err)[0])
         ln, w = where(i)
-        raise ValidationError(f"{w}: {range_message(c + 1, float(vals[i, c]), range_check)[1]}", src, ln)
-    for c in np.flatnonzero(warn.any(axis=0)):
+        raise ValidationError(f"{w}: {range_text(c + 1, float(vals[i, c]), range_check)}", src, ln)
+    for c in np.flatnonzero(warn.any(axis=0)).tolist():
         rows = np.flatnonzero(warn[:, c])
         i = int(rows[0])
         ln, w = where(i)
-        acc.add(int(c) + 1, f"{w}: {range_message(int(c) + 1, float(vals[i, c]), range_check)[1]}", ln, None,
+        acc.add(int(c) + 1, f"{w}: {range_text(int(c) + 1, float(vals[i, c]), range_check)}", ln, None,
                 int(fn[i]), count=int(rows.size))
     diags.extend(acc.flush())
     return diags

@@ -22,7 +22,7 @@ import re
 import tempfile
 from collections.abc import Iterator
 from decimal import Decimal, InvalidOperation
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
 
@@ -204,7 +204,7 @@ def _stream(header: Header, chunks: list[Chunk], ctx: Context) -> FapStream:
 
 
 def _chunk_warnings(ctx: Context) -> list[Diagnostic]:
-    out = list(ctx.warnings) + ctx.ranges.flush()
+    out = list(ctx.warnings) + (ctx.ranges.flush() if ctx.ranges is not None else [])
     out.sort(key=lambda d: (d.line or 0, d.col or 0))
     ctx.warnings = []
     return out
@@ -345,6 +345,7 @@ def _binary_input(obj: str | os.PathLike | IO, source: str) -> Iterator[tuple[IO
     ``_SPOOL_MEMORY`` bytes stay in memory, so a small piped input costs no file); the codec needs one pass over
     the data (D14.1) before the records are read."""
     with contextlib.ExitStack() as stack:
+        f: Any            # the binary file read: the path's, the caller's object, or a spool of it
         if isinstance(obj, (str, os.PathLike)):
             try:
                 f = stack.enter_context(open(obj, "rb"))

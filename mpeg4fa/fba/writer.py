@@ -200,11 +200,11 @@ class _Encoder:
                 bad = self._repair(j, last)
         self.pending = keep
         keepp = []
-        for rec in self.peeks:
-            j, s = rec
+        for peek in self.peeks:
+            j, s = peek
             a = s + (-s % 8)
             if a + 24 > n and not final:
-                keepp.append(rec)
+                keepp.append(peek)
                 continue
             if bad is None and bytes(out[a:a + 24]) == _PREFIX_BITS:
                 bad = (j, self._next_variant(j))
@@ -262,6 +262,7 @@ class _Encoder:
             self._intra(i, m, forced or 0)
             self.since_intra = 1
         else:
+            assert lev is not None                   # quantised above for every inter plane
             self._inter(i, lev)
             self.since_intra += 1
 
@@ -356,6 +357,7 @@ class _Encoder:
         self.symbuf[:ns.size] = syms
         sp, bp, zp = self.ptrs
         rp, np_ = ptrs if ptrs is not None else (R.ctypes.data, ns.ctypes.data)
+        assert self.kernel is not None               # the kernel path runs only with the kernel loaded
         nb = int(self.kernel.mpeg4fa_fba_encode(ns.size, rp, R.shape[1], np_, sp, bp, self.segbuf.shape[0], zp))
         if nb < 0:
             raise ValidationError("FBA kernel: segment buffer exceeded")   # pragma: no cover

@@ -10,6 +10,7 @@ from __future__ import annotations
 import io
 import random
 import traceback
+from typing import Any
 from collections.abc import Iterator
 
 import numpy as np
@@ -143,7 +144,8 @@ def _streamed(data: str | bytes, **kw):
     except Mpeg4faError as e:
         return ("error", getattr(e, "lineno", None), getattr(e, "colno", None), getattr(e, "msg", str(e)))
     s = FapStream.concatenate(parts)
-    return ("ok", s.frame_numbers.tolist(), s.values.tobytes(), s.record_lines.tolist(), s.viseme.tobytes())
+    lines = s.record_lines.tolist() if s.record_lines is not None else None
+    return ("ok", s.frame_numbers.tolist(), s.values.tobytes(), lines, s.viseme.tobytes())
 
 
 def check(data: str | bytes, streamed: bool = True, **kw) -> str | None:
@@ -189,7 +191,7 @@ def run(n: int | None = None, seconds: float | None = None, seed: int = 0) -> tu
     t_end = time.monotonic() + seconds if seconds else None
     crashes: list[str] = []
     tried = 0
-    modes = [{}, {"lenient": True}, {"range_check": "strict"}, {"v20_divisor": 20}]
+    modes: list[dict[str, Any]] = [{}, {"lenient": True}, {"range_check": "strict"}, {"v20_divisor": 20}]
     for data in inputs(rng):
         if n is not None and tried >= n:
             break

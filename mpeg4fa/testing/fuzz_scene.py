@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import random
 import re
+from typing import Any
 
 from ..errors import Mpeg4faError
 from ..scene.parser import Limits
@@ -59,6 +60,7 @@ def every_node_text(seed: int = 0) -> str:
             if not spec.has_value:
                 continue
             t = spec.type
+            value: Any
             if t in ("SFNode", "MFNode"):
                 want = sample_type(ntype, spec.name)  # a node of the field's NDT (D18)
                 child = leaf if want == "Group" else Node(want)

@@ -36,6 +36,7 @@ import resource
 import time
 import traceback
 import warnings
+from typing import IO, cast
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -227,6 +228,7 @@ def amplification_sweep(reader: str) -> Iterator[tuple[str, bytes | str]]:
 
 def mutations(rng: random.Random, reader: str) -> tuple[str, bytes | str]:
     """One mutated input: the project's scene/.fap mutators, sometimes with a long token spliced in."""
+    text: bytes | str
     if reader == "scene":
         from . import fuzz_scene as sf
 
@@ -334,7 +336,7 @@ def _read_fap_pipe(data: bytes | str) -> None:
     from ..fap import iter_fap
 
     raw = data.encode("utf-8", "surrogatepass") if isinstance(data, str) else data
-    for _ in iter_fap(Pipe(raw), chunk=1024):
+    for _ in iter_fap(cast(IO[bytes], Pipe(raw)), chunk=1024):   # a RawIOBase, as a pipe's file object is
         pass
 
 
