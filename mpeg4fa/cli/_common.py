@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import sys
@@ -37,6 +38,19 @@ def progress_option(f):
     return _grammar("progress", "--progress/--no-progress", "show_progress", default=True,
                     help="Progress bar on stderr (shown on a terminal only).")(f)
 
+
+@contextlib.contextmanager
+def progress_bar(enabled: bool, description: str):
+    """Yield a ``progress(done, total)`` callback drawing a rich bar on stderr (None when disabled)."""
+    if not enabled or not sys.stderr.isatty():
+        yield None
+        return
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                  console=console(stderr=True), transient=True) as bar:
+        task = bar.add_task(description, total=None)
+        yield lambda done, total: bar.update(task, completed=done, total=total)
 
 def model_option(help: str = "Face model scene (.wrl, .wrl.gz, .bt); default: the embedded default model.",
                  dest: str = "model_path", **kw: Any):

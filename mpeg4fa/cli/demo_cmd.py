@@ -16,7 +16,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ._common import echo_json, output_option, json_option, progress_option, quiet_option
+from ._common import echo_json, json_option, output_option, progress_bar, progress_option, quiet_option
 from ._decoding import decoding_options
 from .prosody_cmd import personality, prosody_option
 
@@ -64,54 +64,63 @@ def demo(out_dir: str, text: str, size: int, no_video: bool, prosody: str, proso
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, str] = {}
     notes: list[str] = []
-    t0 = time.perf_counter()
-    fps = 25.0
-    audio = None
-    model = mpeg4fa.load_model(None)
-    from ..quality import closure_calibration
+    stages = 5 if no_video else 7
+    with progress_bar(show_progress and not quiet, "demo") as bar:
+        tick = (lambda k: bar(k, stages)) if bar is not None else (lambda k: None)
+        t0 = time.perf_counter()
+        fps = 25.0
+        audio = None
+        model = mpeg4fa.load_model(None)
+        from ..quality import closure_calibration
 
-    calibration = closure_calibration(model)  # closures hold on this model even under expressions
-    try:
-        from ..speech import say
+        calibration = closure_calibration(model)  # closures hold on this model even under expressions
+        try:
+            from ..speech import say
 
-        utt = say(text, fps=fps, calibration=calibration)
-        stream = utt.stream
-        events = functools.partial(utterance_prosody, utt)
-        from ..speech.espeak import write_wav
+            utt = say(text, fps=fps, calibration=calibration)
+            stream = utt.stream
+            events = functools.partial(utterance_prosody, utt)
+            from ..speech.espeak import write_wav
 
-        audio = out / "demo.wav"
-        write_wav(audio, utt.speech.samples, utt.speech.sample_rate)
-        written["audio"] = str(audio)
-        notes.append(f"speech: espeak-ng, {utt.speech.duration:.2f} s")
-    except MissingDependencyError as exc:
-        from ..speech import lipsync, parse_timings
+            audio = out / "demo.wav"
+            write_wav(audio, utt.speech.samples, utt.speech.sample_rate)
+            written["audio"] = str(audio)
+            notes.append(f"speech: espeak-ng, {utt.speech.duration:.2f} s")
+        except MissingDependencyError as exc:
+            from ..speech import lipsync, parse_timings
 
-        timings = parse_timings(FALLBACK_TIMINGS, "<demo timings>")
-        stream = lipsync(timings, fps=fps, calibration=calibration)
-        events = functools.partial(from_timings, timings)
-        notes.append(f"speech: built-in phoneme timings, no sound ({exc.message})")
-    if pers is not None:
-        plan = apply_prosody(stream, events(), pers, prosody_seed)
-        notes.append(f"prosody: {sum(m.kind != 'initial' for m in plan.movements)} head movements on "
-                     f"{len(plan.primitives)} accents, {len(plan.blinks)} blinks ({pers.source})")
-    stream = stream.rounded(0)       # integer FAP values, as the standard's are (and as the file holds them)
-    write_fap(stream, out / "demo.fap")
-    written["fap"] = str(out / "demo.fap")
-    anim = mpeg4fa.decode(model, stream, **decoding.decode())
-    for key, name in (("npz", "demo.npz"), ("glb", "demo.glb"), ("usd", "demo.usdc")):
-        opts = {"audio": str(audio)} if audio is not None and key != "npz" else {}
-        export(anim, out / name, **opts)
-        written[key] = str(out / name)
-    from ..render import contact_sheet, render_png, render_video
+            timings = parse_timings(FALLBACK_TIMINGS, "<demo timings>")
+            stream = lipsync(timings, fps=fps, calibration=calibration)
+            events = functools.partial(from_timings, timings)
+            notes.append(f"speech: built-in phoneme timings, no sound ({exc.message})")
+        if pers is not None:
+            plan = apply_prosody(stream, events(), pers, prosody_seed)
+            notes.append(f"prosody: {sum(m.kind != 'initial' for m in plan.movements)} head movements on "
+                         f"{len(plan.primitives)} accents, {len(plan.blinks)} blinks ({pers.source})")
+        tick(1)
+        stream = stream.rounded(0)       # integer FAP values, as the standard's are (and as the file holds them)
+        write_fap(stream, out / "demo.fap")
+        written["fap"] = str(out / "demo.fap")
+        tick(2)
+        anim = mpeg4fa.decode(model, stream, **decoding.decode())
+        tick(3)
+        for key, name in (("npz", "demo.npz"), ("glb", "demo.glb"), ("usd", "demo.usdc")):
+            opts = {"audio": str(audio)} if audio is not None and key != "npz" else {}
+            export(anim, out / name, **opts)
+            written[key] = str(out / name)
+        tick(4)
+        from ..render import contact_sheet, render_png, render_video
 
-    mouth = int(np.argmax(stream.values[:, 2])) if stream.mask[:, 2].any() else 0
-    render_png(anim, out / "frame.png", mouth, size=size, view="three-quarter")
-    written["png"] = str(out / "frame.png")
-    if not no_video:
-        render_video(anim, out / "demo.mp4", audio=audio, size=size)
-        written["mp4"] = str(out / "demo.mp4")
-        contact_sheet(model, out / "sheet.png", decode_options=decoding.decode())
-        written["sheet"] = str(out / "sheet.png")
+        mouth = int(np.argmax(stream.values[:, 2])) if stream.mask[:, 2].any() else 0
+        render_png(anim, out / "frame.png", mouth, size=size, view="three-quarter")
+        written["png"] = str(out / "frame.png")
+        tick(5)
+        if not no_video:
+            render_video(anim, out / "demo.mp4", audio=audio, size=size)
+            written["mp4"] = str(out / "demo.mp4")
+            tick(6)
+            contact_sheet(model, out / "sheet.png", decode_options=decoding.decode())
+            written["sheet"] = str(out / "sheet.png")
     elapsed = time.perf_counter() - t0
     if as_json:
         echo_json({"outputs": written, "notes": notes, "frames": anim.n_frames, "seconds": elapsed})

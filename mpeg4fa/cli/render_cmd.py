@@ -3,31 +3,15 @@ contact sheet).  Headless: pyvista/VTK off-screen on EGL (OSMesa fallback); no d
 
 from __future__ import annotations
 
-import contextlib
-import sys
 from pathlib import Path
 
 import click
 
-from ._common import (InputPath, console, echo_json, json_option, model_option, output_option, progress_option,
-                      quiet_option)
+from ._common import (InputPath, echo_json, json_option, model_option, output_option, progress_bar,
+                      progress_option, quiet_option)
 from ._decoding import decoding_options
 
 VIEW_CHOICES = ("front", "three-quarter", "profile")
-
-
-@contextlib.contextmanager
-def _progress_bar(enabled: bool, description: str):
-    """Yield a ``progress(done, total)`` callback drawing a rich bar on stderr (None when disabled)."""
-    if not enabled or not sys.stderr.isatty():
-        yield None
-        return
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
-
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                  console=console(stderr=True), transient=True) as bar:
-        task = bar.add_task(description, total=None)
-        yield lambda done, total: bar.update(task, completed=done, total=total)
 
 
 def _decode(stream_path: str, model, decoding):
@@ -95,7 +79,7 @@ def render(stream: str, model: str | None, output: str, audio: str | None, size:
     st, anim = _decode(stream, face, decoding)
     use_aa = (kind == ".png") if aa is None else aa
     result: dict = {"output": str(out)}
-    with _progress_bar(show_progress and not quiet and kind == ".mp4", "rendering") as bar:
+    with progress_bar(show_progress and not quiet and kind == ".mp4", "rendering") as bar:
         if compare is not None:
             st2, anim2 = _decode(compare, face, decoding)
             names = list(labels) if labels else [Path(stream).name, Path(compare).name]
@@ -166,8 +150,10 @@ def sheet(deprecated_model: str | None, model: str | None, output: str, high_lev
 
     check_gl()
     face = mpeg4fa.load_model(model, **decoding.model())
-    info = contact_sheet(face, output, high_level=high_level, cell=cell, columns=columns, crop=not whole_face,
-                         fraction=fraction, view=view, faps=list(faps) or None, decode_options=decoding.decode())
+    with progress_bar(show_progress and not quiet, "sheet") as bar:
+        info = contact_sheet(face, output, high_level=high_level, cell=cell, columns=columns, crop=not whole_face,
+                             fraction=fraction, view=view, faps=list(faps) or None,
+                             decode_options=decoding.decode(), progress=bar)
     if as_json:
         echo_json({"output": output, **info})
         return

@@ -177,7 +177,7 @@ def say(text, output, lang, fps, rate, model_path, size, prosody, prosody_seed, 
     else:
         from ..animate import decode
         from ..render import render_video
-        from .render_cmd import _progress_bar
+        from ._common import progress_bar
 
         anim = decode(model, u.stream, exact=False, **decoding.decode())
         try:
@@ -187,7 +187,7 @@ def say(text, output, lang, fps, rate, model_path, size, prosody, prosody_seed, 
         os.close(fd)
         try:
             write_wav(tmp, u.speech.samples, u.speech.sample_rate)
-            with _progress_bar(show_progress and not quiet, "rendering") as bar:
+            with progress_bar(show_progress and not quiet, "rendering") as bar:
                 render_video(anim, out, audio=tmp, size=size, progress=bar)
         finally:
             Path(tmp).unlink(missing_ok=True)

@@ -17,6 +17,7 @@ since a closed mouth hides the tongue.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -139,14 +140,14 @@ def _region_points(fp: np.ndarray | None, group: int) -> np.ndarray | None:
 def compose_sheet(animation: Animation, entries: list[SheetEntry], where: list[tuple[int | None, int, int]],
                   path: str | os.PathLike, *, cell: int = 160, columns: int = 4, crop: bool = True,
                   view: str = "front", aa: bool | str = "ssaa", notes: list[str] | None = None,
-                  title: str = "") -> np.ndarray:
+                  title: str = "", progress: Callable[[int, int], None] | None = None) -> np.ndarray:
     """Render and tile a contact sheet from an animation whose frame 0 is neutral and whose frames
     ``where[i]`` = (negative or None, positive, own neutral or 0) are entry i's (:func:`sheet_stream`); writes a
     PNG at ``path`` and returns the (H, W, 3) image.
 
     crop: frame each FAP's block on the feature points of its region (mouth, eyes, nose; whole face for
     cheeks, ears, head rotation); otherwise every cell shows the whole face.  notes: per entry an extra
-    label suffix (e.g. "no table").
+    label suffix (e.g. "no table").  progress: called as ``progress(done, total)`` after each entry.
     """
     from .gl import import_pil
     from .renderer import Renderer
@@ -168,6 +169,8 @@ def compose_sheet(animation: Animation, entries: list[SheetEntry], where: list[t
         cams: dict[int, Any] = {}
         neutral: dict[int, np.ndarray] = {}
         for i, (e, (neg, pos, neutral_frame)) in enumerate(zip(entries, where)):
+            if progress is not None:
+                progress(i, len(entries))
             key = e.group if crop else -1
             if key not in cams:
                 pts = _region_points(fp, e.group) if crop else None
@@ -215,7 +218,8 @@ def compose_sheet(animation: Animation, entries: list[SheetEntry], where: list[t
 
 def contact_sheet(model: Any, path: str | os.PathLike, *, high_level: bool = False, cell: int = 160,
                   columns: int = 4, crop: bool = True, fraction: float = FRACTION, view: str = "front",
-                  faps: list[int] | None = None, decode_options: dict | None = None) -> dict[str, Any]:
+                  faps: list[int] | None = None, decode_options: dict | None = None,
+                  progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
     """Write the contact sheet of ``model`` (a FaceModel; None = the default model) to a PNG at ``path``.
 
     Decodes one stream holding every extreme (:func:`sheet_stream`) with :func:`mpeg4fa.decode`.  Returns
@@ -234,7 +238,8 @@ def contact_sheet(model: Any, path: str | os.PathLike, *, high_level: bool = Fal
         notes.append("no table" if has is False else "")
     name = getattr(model, "name", "")
     img = compose_sheet(anim, entries, where, path, cell=cell, columns=columns, crop=crop, view=view,
-                        notes=notes, title=f"mpeg4fa contact sheet: {name}" if name else "mpeg4fa contact sheet")
+                        notes=notes, title=f"mpeg4fa contact sheet: {name}" if name else "mpeg4fa contact sheet",
+                        progress=progress)
     return {"entries": len(entries), "size": (img.shape[1], img.shape[0]),
             "missing_tables": [e.label for e, n in zip(entries, notes) if n],
             "warnings": [str(w) for w in anim.warnings]}
