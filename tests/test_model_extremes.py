@@ -23,17 +23,17 @@ KNOWN: dict[str, set[str]] = {
     **dict.fromkeys([
         "4@-512", "5@-512", "8@-512", "9@+512", "9@-256", "9@-512", "10@-512", "11@-512", "31@-256", "32@-256",
         "33@-256", "34@-256", "35@-256", "36@-256", "37@+512", "38@+512", "38@-512", "41@+256", "42@+256",
-        "48@+20000", "48@-20000", "50@+20000", "50@-20000", "51@+512", "52@+512", "55@-512", "61@+256", "61@-256",
+        "51@+512", "52@+512", "55@-512", "61@+256", "61@-256",
         "62@+256", "65@-256", "66@-256",
     ], {"compressed"}),
     **dict.fromkeys([
-        "31@-512", "32@-512", "34@-512", "35@-512", "36@-512", "41@+512", "42@+512", "49@-40000",
+        "31@-512", "32@-512", "34@-512", "35@-512", "36@-512", "41@+512", "42@+512",
     ], {"compressed", "flip"}),
     **dict.fromkeys(["27@+512", "28@+512", "53@-512", "54@-512"], {"compressed", "flip", "inside"}),
     **dict.fromkeys(["15@+512", "15@-512", "expression 6"], {"compressed", "flip", "inside", "stretched"}),
     **dict.fromkeys([
         "3@+1080", "19@+1080", "19@-1080", "20@+1080", "20@-1080", "31@+512", "32@+512", "33@+512", "33@-512",
-        "34@+512", "35@+512", "36@+512", "48@+40000", "48@-40000", "50@+40000", "50@-40000", "63@+512", "63@-512",
+        "34@+512", "35@+512", "36@+512", "63@+512", "63@-512",
         "64@+512", "64@-512", "65@-512", "66@-512", "68@+512",
     ], {"compressed", "flip", "stretched"}),
     **dict.fromkeys(["6@-512", "7@-512", "14@+256", "27@+256", "28@+256", "expression 1"], {"compressed", "inside"}),
@@ -114,3 +114,13 @@ def test_every_extreme_is_clean(results, capsys):
                   f"{r['stretch_min']:.2f}-{r['stretch_max']:.2f}  inside {r['inside']} ({r['depth']:.1f} mm)")
     new = {name: d - KNOWN.get(name, set()) for name, d in found.items()}
     assert {k: v for k, v in new.items() if v} == {}
+
+
+@pytest.mark.parametrize("fap", [48, 49, 50])
+def test_head_rotation_bends_the_whole_neck(results, fap):
+    """Head pitch, yaw and roll at ±0.4 rad (the sheet's cells): the neck bends over its whole length (neck_fade
+    5 ES0), no neck triangle sheared flat or turned over (at 2.2 ES0 head roll flipped 19 triangles at the
+    back of the neck and compressed them to 0.05, the diagonal stretch issue #19 names)."""
+    for v in ("+40000", "-40000", "+20000", "-20000"):
+        r = results[f"{fap}@{v}"]
+        assert r["flips"] == 0 and LO <= r["stretch_min"] and r["stretch_max"] <= HI, (v, r)
