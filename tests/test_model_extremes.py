@@ -22,42 +22,41 @@ LO, HI = F.STRETCH_BOUNDS
 KNOWN: dict[str, set[str]] = {
     **dict.fromkeys([
         "4@-512", "5@-512", "8@-512", "9@+512", "9@-256", "9@-512", "10@-512", "11@-512", "31@-256", "32@-256",
-        "33@-256", "34@-256", "35@-256", "36@-256", "37@+512", "38@+512", "38@-512", "41@+256", "42@+256",
-        "51@+512", "52@+512", "55@-512", "61@+256", "61@-256",
-        "62@+256", "65@-256", "66@-256",
+        "33@-256", "34@-256", "35@-256", "36@-256", "37@+512", "38@+512", "38@-512", "41@+256", "42@+256", "51@+512",
+        "52@+512", "55@-512", "61@+256", "61@-256", "62@+256", "65@-256", "66@-256",
     ], {"compressed"}),
+    **dict.fromkeys(["6@+512", "45@-512"], {"flip"}),
     **dict.fromkeys([
-        "31@-512", "32@-512", "34@-512", "35@-512", "36@-512", "41@+512", "42@+512",
+        "6@-256", "7@+256", "7@-256", "16@+256", "16@-256", "16@-512", "17@-256", "17@-512", "53@-256",
+        "54@+256", "54@-256", "viseme 1", "viseme 7", "expression 3",
+    ], {"inside"}),
+    **dict.fromkeys([
+        "17@+512", "18@-512", "19@+540", "20@+540", "21@+300", "21@+600", "22@+300", "22@+600", "39@+512", "67@+512",
+        "68@-512", "expression 5",
+    ], {"stretched"}),
+    **dict.fromkeys([
+        "31@-512", "32@-512", "33@-512", "34@-512", "35@-512", "36@-512", "41@+512", "42@+512",
     ], {"compressed", "flip"}),
     **dict.fromkeys(["27@+512", "28@+512", "53@-512", "54@-512"], {"compressed", "flip", "inside"}),
-    **dict.fromkeys(["15@+512", "15@-512", "expression 6"], {"compressed", "flip", "inside", "stretched"}),
+    **dict.fromkeys(["15@+512", "15@-512"], {"compressed", "flip", "inside", "stretched"}),
     **dict.fromkeys([
-        "3@+1080", "19@+1080", "19@-1080", "20@+1080", "20@-1080", "31@+512", "32@+512", "33@+512", "33@-512",
-        "34@+512", "35@+512", "36@+512", "63@+512", "63@-512",
-        "64@+512", "64@-512", "65@-512", "66@-512", "68@+512",
+        "3@+1080", "19@+1080", "19@-1080", "20@+1080", "20@-1080", "63@+512", "63@-512", "64@+512", "64@-512",
+        "65@-512", "66@-512", "68@+512",
     ], {"compressed", "flip", "stretched"}),
     **dict.fromkeys(["6@-512", "7@-512", "14@+256", "27@+256", "28@+256", "expression 1"], {"compressed", "inside"}),
     **dict.fromkeys([
         "14@+512", "15@+256", "15@-256", "21@-300", "21@-600", "22@-300", "22@-600", "viseme 6", "viseme 9",
-        "viseme 10", "viseme 13", "viseme 14", "expression 4",
+        "viseme 10", "viseme 13", "viseme 14", "expression 4", "expression 6",
     ], {"compressed", "inside", "stretched"}),
     **dict.fromkeys([
-        "3@+540", "18@+512", "19@-540", "20@-540", "61@+512", "61@-512", "62@+512", "62@-256", "62@-512",
+        "3@+540", "18@+512", "19@-540", "20@-540", "31@+512", "32@+512", "33@+512", "34@+512", "35@+512", "36@+512",
+        "61@+512", "61@-512", "62@+512", "62@-256", "62@-512",
     ], {"compressed", "stretched"}),
-    **dict.fromkeys(["6@+512", "45@-512"], {"flip"}),
     **dict.fromkeys(["7@+512", "expression 2"], {"flip", "inside", "stretched"}),
     **dict.fromkeys(["40@+512", "65@+512", "66@+512"], {"flip", "stretched"}),
     **dict.fromkeys([
-        "6@-256", "7@+256", "7@-256", "16@+256", "16@-256", "16@-512", "17@-256", "17@-512", "53@-256", "54@+256",
-        "54@-256", "viseme 1", "viseme 7", "expression 3",
-    ], {"inside"}),
-    **dict.fromkeys([
         "16@+512", "54@+512", "viseme 2", "viseme 3", "viseme 4", "viseme 5", "viseme 8", "viseme 11", "viseme 12",
     ], {"inside", "stretched"}),
-    **dict.fromkeys([
-        "17@+512", "18@-512", "19@+540", "20@+540", "21@+300", "21@+600", "22@+300", "22@+600", "33@+256",
-        "35@+256", "39@+512", "67@+512", "68@-512", "expression 5",
-    ], {"stretched"}),
 }
 
 
@@ -124,3 +123,16 @@ def test_head_rotation_bends_the_whole_neck(results, fap):
     for v in ("+40000", "-40000", "+20000", "-20000"):
         r = results[f"{fap}@{v}"]
         assert r["flips"] == 0 and LO <= r["stretch_min"] and r["stretch_max"] <= HI, (v, r)
+
+
+@pytest.mark.parametrize("fap", [31, 32, 33, 34, 35, 36])
+def test_a_raised_brow_leaves_no_crease_up_the_forehead(results, fap):
+    """A brow raised alone to the sheet's +256 ENS (its texture moves 12.6 mm): the forehead above it is
+    compressed evenly, no triangle below half its length, and the lid skin stretched at most 2.4x; raised to
+    +512, no triangle turns over.  With the biharmonic (k = 2) fall-off the forehead kept a plateau and then
+    creased 25 mm above the brow (smallest stretch 0.39-0.45: the diagonal smear of 31/32 on the contact
+    sheet, issue #19), 33-36 stretched the lid 2.5-2.7x, and 8-17 triangles flipped at +512."""
+    r = results[f"{fap}@+256"]
+    assert r["flips"] == 0 and r["stretch_min"] > 0.5 and r["stretch_max"] < 2.4, r
+    assert results[f"{fap}@+512"]["flips"] == 0, results[f"{fap}@+512"]
+
