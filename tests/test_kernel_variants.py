@@ -60,7 +60,7 @@ def test_each_variant_forced_agrees_with_numpy_and_an_independent_sum(variant, n
     want = _independent(model, st)
     numpy_pts = decode(model, st, backend="numpy", range_check="lenient", exact=False).meshes[0].points
     monkeypatch.setenv("MPEG4FA_KERNEL_VARIANT", variant)
-    assert kernel.preferred()[0] == variant
+    assert calibrate.preferred()[0] == variant
     got = decode(model, st, backend="kernel", range_check="lenient", exact=False)
     assert got.meta["kernel_variant"] == variant
     np.testing.assert_allclose(got.meshes[0].points, numpy_pts, atol=2e-5, rtol=1e-5)

@@ -126,9 +126,9 @@ def _problem(seed: int = 20) -> tuple[SimpleNamespace, np.ndarray, np.ndarray]:
 
 
 def _numpy_runner(cp: Any, amp: np.ndarray, out: np.ndarray):   # cp: a _CoordPlan-like namespace
-    from .plan import _blocks, fill_points
+    from .gemm import blocks_of, fill_points
 
-    blocks = _blocks(cp, np.eye(3), cp.neutral.astype(np.float32))
+    blocks = blocks_of(cp, np.eye(3), cp.neutral.astype(np.float32))
 
     def run() -> None:
         w = np.clip(amp[:, cp.ch0], cp.lo, cp.hi) - cp.clip0
@@ -268,3 +268,32 @@ def forget() -> None:
     """Drop this process's remembered choice (the file stays; tests and ``--recalibrate`` use it)."""
     global _choice
     _choice = None
+
+
+def resolve(backend: str, n_frames: int | None = None) -> str:
+    """The batch backend that runs for ``backend``: "kernel" or "numpy"; "auto" = the faster of the two on this
+    machine as measured (:func:`mpeg4fa.animate.calibrate.choice`: the first "auto" decode of at least
+    ``calibrate.MIN_FRAMES`` frames measures and caches it); "kernel" without a built kernel is an
+    UnsupportedError."""
+    if backend == "numpy":
+        return "numpy"
+    if backend == "kernel":
+        if _kernel.available():
+            return "kernel"
+        from ..errors import UnsupportedError
+
+        raise UnsupportedError(f"backend='kernel': {_kernel.unavailable_reason()}; use backend='numpy'")
+    if not _kernel.available():
+        return "numpy"
+    return str(choice(n_frames)["backend"])
+
+
+def preferred() -> tuple[str | None, bool]:
+    """(variant, streaming stores) the kernel runs with by default: the calibration's when one was measured
+    (:func:`mpeg4fa.animate.calibrate.cached`), else the widest variant without streaming stores;
+    ``MPEG4FA_KERNEL_VARIANT`` overrides the variant."""
+    got = cached()
+    env = os.environ.get("MPEG4FA_KERNEL_VARIANT")
+    if got is not None and got.get("backend") == "kernel" and env is None:
+        return got.get("variant"), bool(got.get("stream"))
+    return _kernel.best_variant(), False

@@ -101,39 +101,6 @@ def unavailable_reason() -> str | None:
     return _lib_error
 
 
-def resolve(backend: str, n_frames: int | None = None) -> str:
-    """The batch backend that runs for ``backend``: "kernel" or "numpy"; "auto" = the faster of the two on this
-    machine as measured (:func:`mpeg4fa.animate.calibrate.choice`: the first "auto" decode of at least
-    ``calibrate.MIN_FRAMES`` frames measures and caches it); "kernel" without a built kernel is an
-    UnsupportedError."""
-    if backend == "numpy":
-        return "numpy"
-    if backend == "kernel":
-        if available():
-            return "kernel"
-        from ..errors import UnsupportedError
-
-        raise UnsupportedError(f"backend='kernel': {unavailable_reason()}; use backend='numpy'")
-    if not available():
-        return "numpy"
-    from . import calibrate
-
-    return str(calibrate.choice(n_frames)["backend"])
-
-
-def preferred() -> tuple[str | None, bool]:
-    """(variant, streaming stores) the kernel runs with by default: the calibration's when one was measured
-    (:func:`mpeg4fa.animate.calibrate.cached`), else the widest variant without streaming stores;
-    ``MPEG4FA_KERNEL_VARIANT`` overrides the variant."""
-    from . import calibrate
-
-    got = calibrate.cached()
-    env = os.environ.get("MPEG4FA_KERNEL_VARIANT")
-    if got is not None and got.get("backend") == "kernel" and env is None:
-        return got.get("variant"), bool(got.get("stream"))
-    return best_variant(), False
-
-
 def stream_bits(variant: str) -> int:
     """Width in bits of the streaming stores of ``variant`` (0: it has plain stores only)."""
     lib = load()
@@ -329,10 +296,10 @@ class KernelData:
         amp_t = np.zeros((self.channels.shape[0], nb * LANES), np.float32)
         amp_t[:, :t] = amp[:, self.channels].T
         n_th = max(1, min(n_threads or threads(), nb))
-        if variant is None or stream is None:
-            pv, ps = preferred()
-            variant = pv if variant is None else variant
-            stream = ps if stream is None else stream
+        if variant is None:          # the plan passes the calibration's choice (calibrate.preferred)
+            variant = best_variant()
+        if stream is None:
+            stream = False
         vnum = _variant_number(variant)
         vc, sb = tiles or self.tiles
         sb = int(min(max(1, sb), int(lib.mpeg4fa_fill_max_superblock())))

@@ -6,7 +6,7 @@ import os
 
 import click
 
-from ._common import echo_json, json_option
+from ._common import _grammar, echo_json, json_option, lang_option, output_option, quiet_option
 
 
 class _Address(click.ParamType):
@@ -29,7 +29,7 @@ def pfap() -> None:
 @pfap.command("send")
 @click.argument("input_", metavar="TEXT|STREAM")
 @click.option("--to", "to", required=True, type=_Address(), help="Receiver address HOST:PORT.")
-@click.option("--lang", default="en", show_default=True, help="Language (espeak-ng voice / phoneme set) of TEXT.")
+@lang_option("Language (espeak-ng voice / phoneme set) of TEXT.")
 @click.option("--rate", type=click.IntRange(80, 450), default=175, show_default=True, help="Words per minute.")
 @click.option("--prosody", type=click.Choice(["lite", "full", "none"]), default="lite", show_default=True,
               help="Visual prosody sent with TEXT: head and blinks (lite), also brows (full), none.")
@@ -51,7 +51,7 @@ def pfap() -> None:
 @click.option("--tolerance", type=click.FloatRange(0), default=0.5, show_default=True,
               help="STREAM: keyframe tolerance in FAP units.")
 @json_option
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
+@quiet_option
 def send(input_, to, lang, rate, prosody, prosody_seed, window_ms, depth, recover, complete_every, payload_type,
          lead, realtime, tolerance, as_json, quiet):
     """Send TEXT (spoken by espeak-ng: phonemes, emoticons, visual prosody) or a STREAM file (.fap / .fba)
@@ -106,14 +106,14 @@ def _serve_hook():
 
 
 @pfap.command("recv")
-@click.option("--port", type=click.IntRange(1, 65535), required=True, help="UDP port to listen on.")
-@click.option("--host", default="127.0.0.1", show_default=True, help="Address to bind.")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
-              help="Write what was received as a FAP stream (.fap, or .fba for a bitstream).")
+@_grammar("port", "--port", "port", type=click.IntRange(0, 65535), required=True,
+          help="UDP port to listen on (0: a free one, printed).")
+@_grammar("host", "--host", "host", default="127.0.0.1", show_default=True, help="Address to bind.")
+@output_option("Write what was received as a FAP stream (.fap, or .fba for a bitstream).", required=False)
 @click.option("--serve", "serve", default=None, metavar="HOST:PORT",
               help="Also stream the frames to web pages (needs the 'mpeg4fa serve' module).")
 @click.option("--fps", type=click.FloatRange(min=0, min_open=True), default=25.0, show_default=True)
-@click.option("--lang", default="en", show_default=True, help="Phoneme set of the local coarticulation.")
+@lang_option("Phoneme set of the local coarticulation.")
 @click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=None,
               help="Stop after this many seconds.")
 @click.option("--count", type=click.IntRange(min=1), default=None, help="Stop after this many packets.")
@@ -122,7 +122,7 @@ def _serve_hook():
 @click.option("--payload-type", type=click.IntRange(96, 127), default=None,
               help="Accept only this dynamic payload type (default: any 96..127).")
 @json_option
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
+@quiet_option
 def recv(port, host, output, serve, fps, lang, duration, count, idle, payload_type, as_json, quiet):
     """Receive PFAP packets on a UDP port (127.0.0.1 by default), run the coarticulation locally and keep
     the expression state across packet loss; write the result with -o.  Stops on Ctrl-C, --duration,
@@ -137,7 +137,7 @@ def recv(port, host, output, serve, fps, lang, duration, count, idle, payload_ty
         raise click.UsageError("give -o/--output, or a stop condition (--duration, --count, --idle)")
     rx = PfapReceiver(host, port, fps=fps, lang=lang, payload_type=payload_type)
     if not quiet:
-        click.echo(f"listening on {host}:{port}", err=True)   # stderr, flushed: the port is bound now
+        click.echo(f"listening on {host}:{rx.address[1]}", err=True)   # stderr, flushed: the port is bound now
     try:
         try:
             if hook is not None:

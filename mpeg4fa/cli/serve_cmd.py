@@ -5,17 +5,16 @@ from __future__ import annotations
 
 import click
 
+from ._common import InputPath, host_port_options, lang_option, model_option, quiet_option
+
 
 @click.command("serve")
-@click.argument("streams", nargs=-1, type=click.Path(dir_okay=False, exists=True))
-@click.option("-m", "--model", "model_path", type=click.Path(dir_okay=False),
-              help="Face scene (.wrl, .wrl.gz, .bt); default: the embedded default model.")
-@click.option("--audio", type=click.Path(dir_okay=False, exists=True),
+@click.argument("streams", nargs=-1, type=InputPath())
+@model_option()
+@click.option("--audio", type=InputPath(),
               help="PCM WAV played with the first STREAM (its time 0 = the stream's time 0).")
-@click.option("--host", default="127.0.0.1", show_default=True, help="Address to listen on.")
-@click.option("--port", type=click.IntRange(0, 65535), default=8765, show_default=True,
-              help="Port for the page and the WebSocket (0: a free one).")
-@click.option("--lang", default="en", show_default=True, help="Language of the text typed in the page.")
+@host_port_options(8765)
+@lang_option("Language of the text typed in the page.")
 @click.option("--text/--no-text", default=True, show_default=True, help="Speak text sent by the page (espeak-ng).")
 @click.option("--prosody/--no-prosody", default=True, show_default=True,
               help="Visual prosody (nods, brows, blinks) on spoken text.")
@@ -26,7 +25,7 @@ import click
 @click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=None,
               help="Stop after this many seconds (default: until Ctrl-C or SIGTERM).")
 @click.option("--title", default="mpeg4fa live", show_default=True, help="Page title.")
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
+@quiet_option
 def serve(streams, model_path, audio, host, port, lang, text, prosody, max_targets, pfap_port, duration, title,
           quiet):
     """Serve the live player page and stream FAP frames to it (and to any WebSocket client) at their frame

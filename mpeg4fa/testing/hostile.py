@@ -234,7 +234,7 @@ def mutations(rng: random.Random, reader: str) -> tuple[str, bytes | str]:
 
         text = sf.mutate(rng.choice(_scene_seeds()), rng)
     elif reader == "fba":
-        from .fba import _fuzz as bf
+        from . import fuzz_fba as bf
 
         if _NP.get("rng") is not rng:             # one numpy generator per random.Random, seeded from it
             _NP["rng"], _NP["np"] = rng, np.random.default_rng(rng.getrandbits(32))
@@ -280,7 +280,7 @@ def _fap_seeds(rng: random.Random) -> list[str]:
 
 def _fba_seeds() -> list[bytes]:
     if "fba" not in _SEEDS:
-        from .fba import _fuzz as bf
+        from . import fuzz_fba as bf
 
         _SEEDS["fba"] = bf.seeds()
     return _SEEDS["fba"]
