@@ -159,7 +159,7 @@ class FramePlan:
             check = self.lib is None
             for mi, m in enumerate(model.meshes):
                 aff = self.mesh_affine[mi]
-                if aff == "animated":
+                if isinstance(aff, str):          # "animated"
                     aff = self._chain(m.chain, chains, moved, affine)
                 p = local[m.coord]
                 if aff is not None:
