@@ -43,6 +43,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
 
 from _machine import cache_sizes, cpu_flags, cpu_model, describe, load_average  # noqa: E402
+from _record import record  # noqa: E402
 from mpeg4fa import decode  # noqa: E402
 from mpeg4fa.animate import buffers, calibrate, kernel  # noqa: E402
 from mpeg4fa.animate.plan import plan_for  # noqa: E402
@@ -223,6 +224,16 @@ def main() -> None:
     print(f"GOAL pooled batch decode <= 2 x roofline: {times['auto'] / roof:.2f} x ({'met' if ok_pooled else 'NOT met'})")
     print(f"GOAL auto never slower than the slower backend beyond noise: auto {times['auto']:.3f} s vs slower "
           f"{slower:.3f} s, noise {100 * noise:.0f} % ({'met' if ok_auto else 'NOT met'})")
+    record("decode", "roofline (10k vertices, 10k frames, 66 FAPs)", roof, "s",
+           detail=f"max({mem_term:.3f} s memory at {bw / 1e9:.2f} GB/s, {flop_term:.3f} s flops at "
+                  f"{gemm / 1e9:.1f} GFLOP/s)", group="speed", fmt=".3f")
+    for b in backends:
+        record("decode", f"pooled batch decode, {b}" + (f" (ran {auto_ran})" if b == "auto" else ""),
+               times[b] / roof, "× roofline", goal="<= 2" if b == "auto" else None,
+               detail=f"{times[b]:.3f} s", group="speed", summary=b == "auto", fmt=".2f")
+    record("decode", "auto vs the slower backend", times["auto"] / slower, "× its time",
+           goal=f"<= {1 + max(noise, 0.05):.2f}", detail=f"auto {times['auto']:.3f} s, slower {slower:.3f} s, "
+           f"noise {100 * noise:.0f} %", group="speed", fmt=".2f")
     fig.update(roofline_s=roof, memory_term_s=mem_term, flops_term_s=flop_term, bandwidth=bws, gemm_flops=gemm,
                pooled_s=times, auto=auto_ran, auto_variant=cal.get("variant"))
 
@@ -235,6 +246,10 @@ def main() -> None:
     print(f"GOAL one-shot decode in a fresh process (chunks of 1024 frames, as `mpeg4fa decode` runs it) <= 3 x "
           f"roofline: {t_fresh:.3f} s -> {t_fresh / roof:.2f} x ({'met' if ok_fresh else 'NOT met'}); the whole "
           f"stream as one fresh {out_bytes / 1e9:.2f} GB array: {t_whole:.3f} s -> {t_whole / roof:.2f} x")
+    record("decode", "one-shot decode in a fresh process (chunks of 1024 frames)", t_fresh / roof, "× roofline",
+           goal="<= 3", detail=f"{t_fresh:.3f} s", group="speed", summary=True, fmt=".2f")
+    record("decode", f"the whole stream as one fresh {out_bytes / 1e9:.2f} GB array", t_whole / roof, "× roofline",
+           detail=f"{t_whole:.3f} s", group="speed", fmt=".2f")
     fig.update(fresh_chunked_s=t_fresh, fresh_whole_s=t_whole)
     with tempfile.TemporaryDirectory(dir="/dev/shm" if Path("/dev/shm").is_dir() else None) as tmp:
         from mpeg4fa.fap import write_fap
@@ -250,6 +265,8 @@ def main() -> None:
         ran = json.loads(r.stdout).get("backend") if r.returncode == 0 else f"failed: {r.stderr[-200:]}"
         print(f"  one-shot CLI (start-up, model, stream, decode, write {out_bytes / 1e9:.2f} GB npz): {t_cli:.2f} s "
               f"({t_cli / roof:.1f} x roofline; JSON backend: {ran})")
+        record("decode", f"one-shot CLI (start-up, model, stream, decode, write {out_bytes / 1e9:.2f} GB npz)",
+               t_cli, "s", detail=f"{t_cli / roof:.1f} × roofline; backend {ran}", group="speed")
         fig["cli_s"] = t_cli
         # chunked decode to a file: memory bounded, writing overlapping decoding
         chunk = 1024
@@ -264,6 +281,12 @@ def main() -> None:
                   f"({'met' if grown < 6 * chunk_bytes + 64e6 else 'NOT met'}); decode {t_dec:.2f} s, decode + "
                   f"write {t_both:.2f} s vs decode {t_dec:.2f} s + writing alone {t_write:.2f} s "
                   f"({'overlapped' if t_both < t_dec + t_write else 'NOT overlapped'})")
+            record("decode", f"chunked decode to .npz: peak memory growth ({out_bytes / 1e9:.2f} GB output)",
+                   grown / 1e6, "MB", goal=f"< {(6 * chunk_bytes + 64e6) / 1e6:.0f}",
+                   detail=f"{grown / chunk_bytes:.1f} chunks of {chunk} frames", group="memory")
+            record("decode", "chunked decode + write vs decode + writing alone", t_both / (t_dec + t_write),
+                   "× the sum", goal="< 1", detail=f"{t_both:.2f} s vs {t_dec:.2f} s + {t_write:.2f} s",
+                   group="memory", fmt=".2f")
             fig.update(chunked_peak_bytes=grown, chunked_decode_s=t_dec, chunked_write_s=t_both)
         else:
             print(f"chunked decode failed: {r.stderr[-300:]}")
@@ -277,6 +300,9 @@ def main() -> None:
     pts = sum(len(c.neutral) for c in dm.coords)
     print(f"GOAL deform, all 66 FAPs, default model ({pts} vertices, {len(dm.transforms)} Transforms) < 1 ms: median "
           f"{t_def * 1e3:.3f} ms, best {t_def_min * 1e3:.3f} ms ({'met' if t_def < 1e-3 else 'NOT met'})")
+    record("decode", f"deform, all 66 FAPs, default model ({pts} vertices, {len(dm.transforms)} Transforms)",
+           t_def * 1e3, "ms", goal="< 1", detail=f"median of 200; best {t_def_min * 1e3:.3f} ms", group="deform",
+           summary=True, fmt=".3f")
     fig.update(deform_median_s=t_def, deform_best_s=t_def_min)
 
     # the reference decoder on a frame subset
@@ -289,6 +315,10 @@ def main() -> None:
     per_frame = times["auto"] / args.frames
     print(f"reference: {t_ref:.3f} s/frame vs {per_frame * 1e3:.3f} ms/frame -> {t_ref / per_frame:.0f} x "
           f"(target >= 200); max relative diff {rel:.2e} (target 1e-5)")
+    record("decode", f"plain-loop reference decoder, {len(sub)} frames: decode speed-up", t_ref / per_frame, "×",
+           goal=">= 200", detail=f"{t_ref:.3f} s/frame vs {per_frame * 1e3:.3f} ms/frame", group="reference")
+    record("decode", "largest relative difference from the reference decoder", rel, "", goal="<= 1e-5",
+           group="reference", fmt=".1e")
     if kernel.available():
         kd = plan_for(model).kernel_data(0)
         print(f"kernel: variants {', '.join(kernel.variants())}; tiles {kd.tiles[0]} vertices x {kd.tiles[1]} "
