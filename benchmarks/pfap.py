@@ -22,6 +22,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import cpu_model, load_average  # noqa: E402
+from _record import record  # noqa: E402
 
 from mpeg4fa.pfap import PfapReceiver, Timeline, encode, packetize, script_from_text, send_packets  # noqa: E402
 
@@ -103,15 +104,24 @@ def main() -> None:
     for name, bps, wire, n in rates():
         print(f"  {name:44s} {bps:6.0f} bit/s  ({wire:5.0f} on the wire, {n} packets)  goal < {GOAL_BPS:.0f}: "
               f"{'ok' if bps < GOAL_BPS else 'over'} (ratio {bps / GOAL_BPS:.2f})")
+        record("pfap", f"bit rate, {name}", bps, "bit/s", goal=f"< {GOAL_BPS:.0f}",
+               detail=f"{wire:.0f} with UDP/IPv4 headers, {n} packets", group="rate",
+               summary=name.startswith("many expressions ("))
     lat = latency()
     med = statistics.median(lat)
     print(f"latency text -> first FAP frame (espeak-ng + UDP + 0.1 s jitter buffer): median {med * 1000:.0f} ms of "
           f"{len(lat)} (goal < {GOAL_LATENCY_S * 1000:.0f} ms: {'ok' if med < GOAL_LATENCY_S else 'over'}, "
           f"ratio {med / GOAL_LATENCY_S:.2f})")
+    record("pfap", "latency text -> first FAP frame (espeak-ng, UDP loopback, 0.1 s jitter buffer)", med * 1000,
+           "ms", goal=f"< {GOAL_LATENCY_S * 1000:.0f}", detail=f"median of {len(lat)}", group="latency",
+           summary=True)
     for loss, seed in ((0.10, 1), (0.30, 2)):
         n, lost, rec, ok = loss_run(loss, seed)
         print(f"loss {loss:.0%} + reordering: {lost}/{n} packets lost, {rec} recovered from dynamic recovery, "
               f"expression state equal at every complete-recovery packet: {'yes' if ok else 'NO'}")
+        record("pfap", f"loss {loss:.0%} + reordering: expression state mismatches at complete-recovery packets",
+               0 if ok else 1, "", goal="== 0", detail=f"{lost}/{n} packets lost, {rec} recovered by dynamic "
+               f"recovery", group="loss", fmt=".0f")
 
 
 if __name__ == "__main__":
