@@ -29,6 +29,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_ma
 import websockets  # noqa: E402
 
 from _machine import cpu_model, load_average  # noqa: E402
+from _record import record  # noqa: E402
 from mpeg4fa.live.sources import FRAME_LEAD_S  # noqa: E402
 
 LATENCY_GOAL_S, JITTER_GOAL_MS = 0.5, 40.0
@@ -108,6 +109,10 @@ def main() -> None:
     print(f"face: {face.info()['targets_max']} morph targets at most per mesh ({', '.join(c['method'] for c in face.info()['coords'])}), "
           f"GLB {len(face.glb) / 1e6:.2f} MB, basis error on the demo stream max {err_max:.3f} mm, rms {err_rms:.4f} mm; "
           f"server built in {build:.2f} s")
+    record("live", f"page GLB (default model, {face.info()['targets_max']} targets at most per mesh)",
+           len(face.glb) / 1e6, "MB", detail=f"server built in {build:.2f} s", group="face")
+    record("live", "basis error on the demo stream, largest per vertex", err_max, "mm",
+           detail=f"RMS {err_rms:.4f} mm", group="face", fmt=".3f")
     loop = asyncio.new_event_loop()
     ready = threading.Event()
 
@@ -128,6 +133,9 @@ def main() -> None:
         med = float(np.median(lat))
         print(f"latency text -> first FAP frame: median {med * 1000:.0f} ms, max {max(lat) * 1000:.0f} ms over "
               f"{len(lat)} sentences (goal < {LATENCY_GOAL_S * 1000:.0f} ms: {LATENCY_GOAL_S / med:.1f}x under it)")
+        record("live", "latency text -> first FAP frame (espeak-ng, coarticulation, prosody, decoding, weights)",
+               med * 1000, "ms", goal=f"< {LATENCY_GOAL_S * 1000:.0f}",
+               detail=f"median of {len(lat)} sentences, max {max(lat) * 1000:.0f} ms", group="speed", summary=True)
     except Exception as exc:  # espeak-ng missing: the latency is not measured
         print(f"latency: not measured ({exc})")
 
@@ -139,6 +147,12 @@ def main() -> None:
     print(f"{args.clients} clients x {st.n_frames} frames ({st.duration:.2f} s at {st.fps:g} fps) in {wall:.2f} s: "
           f"frame jitter p50 {p50:.1f} ms, p99 {p99:.1f} ms, max {mx:.1f} ms (goal p99 < {JITTER_GOAL_MS:.0f} ms: "
           f"{JITTER_GOAL_MS / max(p99, 1e-3):.1f}x under it); server send lateness {server.stats.as_dict()}")
+    record("live", f"frame jitter p99, {args.clients} clients playing a {st.duration:.1f} s stream at once", p99, "ms",
+           goal=f"< {JITTER_GOAL_MS:.0f}", detail=f"p50 {p50:.1f} ms, max {mx:.1f} ms", group="speed", summary=True)
+    late = server.stats.as_dict()
+    if late.get("late_ms_p99") is not None:
+        record("live", "server send lateness p99 (sent - scheduled), same run", late["late_ms_p99"], "ms",
+               detail=f"p50 {late['late_ms_p50']:.1f} ms, max {late['late_ms_max']:.1f} ms", group="speed")
     asyncio.run_coroutine_threadsafe(server.close(), loop).result(30)
     loop.call_soon_threadsafe(loop.stop)
 
