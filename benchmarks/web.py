@@ -25,22 +25,28 @@ from mpeg4fa.export import gltf  # noqa: E402
 from mpeg4fa.web import ERROR_GOAL_MM, web_profile  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
 from _machine import cpu_model as cpu  # noqa: E402
+from _record import record  # noqa: E402
 
 
 def demo_stream():
-    from mpeg4fa.cli.demo_cmd import FALLBACK_TIMINGS, TEXT, add_life
+    """The demo's stream as ``mpeg4fa demo`` makes it: speech (espeak-ng, else the built-in timings) with the
+    default personality's visual prosody (nods, brows, blinks), integer FAP values."""
+    from mpeg4fa.cli.demo_cmd import FALLBACK_TIMINGS, TEXT
     from mpeg4fa.errors import MissingDependencyError
+    from mpeg4fa.prosody import apply_prosody, from_timings, load_personality, utterance_prosody
 
     try:
         from mpeg4fa.speech import say
 
-        st, what = say(TEXT, fps=25.0).stream, "espeak-ng"
+        utt = say(TEXT, fps=25.0)
+        st, events, what = utt.stream, utterance_prosody(utt), "espeak-ng"
     except MissingDependencyError:
         from mpeg4fa.speech import lipsync, parse_timings
 
-        st, what = lipsync(parse_timings(FALLBACK_TIMINGS, "<demo>"), fps=25.0), "built-in timings"
-    add_life(st, 25.0)
-    return st, what
+        timings = parse_timings(FALLBACK_TIMINGS, "<demo>")
+        st, events, what = lipsync(timings, fps=25.0), from_timings(timings), "built-in timings"
+    apply_prosody(st, events, load_personality(), 0)
+    return st.rounded(0), what
 
 
 def stress_stream(n: int):
@@ -100,6 +106,12 @@ def main() -> None:
             print(f"  {k:>5} {basis:>6} {'kept' if normals else 'dropped':>7} {r['targets']:>7} {r['method']:>8} "
                   f"{r['seconds']:>8.3f} {r['err_max']:>8.4f} {r['err_rms']:>8.4f} {r['bytes'] / 1e6:>7.2f} "
                   f"{r['bytes'] / exact:>7.2f}x")
+            first = not rows[:-1]
+            record("web", f"{name}: limit {k}, {basis} basis, normals {'kept' if normals else 'dropped'}",
+                   r["err_max"], "mm max error", goal=f"<= {ERROR_GOAL_MM}" if first else None,
+                   detail=f"RMS {r['err_rms']:.4f} mm; {r['targets']} targets ({r['method']}); build "
+                   f"{r['seconds']:.2f} s; GLB {r['bytes'] / 1e6:.2f} MB = {r['bytes'] / exact:.2f} × the exact one",
+                   group="demo" if anim is demo else "stress", summary=first, fmt=".4f")
     goal = rows[0]["err_max"]
     print(f"\ngoal: demo at 64 targets, error {goal:.4f} mm <= {ERROR_GOAL_MM} mm: "
           f"{'met' if goal <= ERROR_GOAL_MM else 'NOT met'}")
