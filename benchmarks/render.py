@@ -19,6 +19,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _machine import describe  # noqa: E402
+from _record import record  # noqa: E402
 
 from mpeg4fa.render.gl import set_headless_default  # noqa: E402
 
@@ -192,6 +196,7 @@ def fps_video(anim) -> tuple[float, float, float, float]:
 
 def main() -> None:
     anim, what = animation()
+    print(describe())
     print(f"render benchmark, {SIZE}x{SIZE}, {N} frames, {what}")
     load = os.getloadavg()[0]
     # The machine may be shared: the AA-off rate and the MP4 rate are each the better of two runs, taken
@@ -220,6 +225,20 @@ def main() -> None:
     print(f"  MP4 pipeline (render + H.264, AA off): {video:6.1f} fps  = {video / off:.2f}x render only;"
           f" ffmpeg {100 * enc_share:.0f} % of the CPU time (encode "
           f"{'does not dominate' if enc_share < 0.5 else 'DOMINATES'}); start-up {setup:.2f} s; {mb:.2f} MB")
+    g = f"{SIZE}², {what}"
+    record("render", f"AA off (update + normals + render + readback), {g}", off, "fps", goal=">= 50",
+           detail=f"{1000 / off:.1f} ms/frame, CPU {off_cpu:.1f} ms all threads; update {parts['update']:.2f} ms, "
+           f"draw {parts['draw']:.2f} ms, read {parts['read']:.2f} ms", summary=True)
+    record("render", "previous design (one pyvista actor per mesh)", per_mesh, "fps",
+           detail=f"batched static mappers {off / per_mesh:.2f}× faster")
+    record("render", "AA on (MSAA 8)", on, "fps", detail=f"{1000 / on:.1f} ms/frame, CPU {on_cpu:.1f} ms; "
+           f"{on / off:.2f}× AA off")
+    record("render", "naive: rebuild the actor every frame", naive, "fps",
+           detail=f"in-place update {off / naive:.1f}× faster")
+    record("render", "MP4 pipeline (render + H.264, AA off) vs render only", video / off, "× render only",
+           goal=">= 0.8", detail=f"{video:.1f} fps; ffmpeg {100 * enc_share:.0f} % of the CPU time; start-up "
+           f"{setup:.2f} s", fmt=".2f")
+    record("render", "ffmpeg's share of the MP4 run's CPU time", 100 * enc_share, "%", goal="< 50", fmt=".0f")
 
 
 if __name__ == "__main__":
