@@ -23,6 +23,7 @@ from mpeg4fa.fap import read_fap
 from mpeg4fa.rigs import curves_to_stream, effective_faps, load_rig, stream_to_curves
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
 from _machine import cpu_model as cpu  # noqa: E402
+from _record import record  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL = ROOT.parent / "shared" / "realdata"
@@ -101,6 +102,10 @@ def main() -> int:
         by = "  ".join(f"{g}:{e2[:, groups == g].max():.2f}" for g in (2, 3, 4, 5, 6, 8, 9) if (groups == g).any())
         print(f"{label:24} {st.n_frames:6d} {err.mean():8.3f} {np.percentile(err, 95):7.3f} {err.max():7.3f} "
               f"{1000 * dt[0] / st.n_frames:7.2f} {1000 * dt[1] / st.n_frames:9.3f}  {by}")
+        record("rigs", f"FAP -> ARKit -> FAP round trip, {label} ({st.n_frames} frames): mean error", float(err.mean()),
+               "mm", detail=f"p95 {np.percentile(err, 95):.3f} mm, max {err.max():.3f} mm; max by region "
+               f"{by.replace(':', ': ').replace('  ', ', ')}; FAP→ARKit {1000 * dt[0] / st.n_frames:.2f} ms/frame, "
+               f"ARKit→FAP {1000 * dt[1] / st.n_frames:.3f} ms/frame", group="roundtrip", fmt=".3f")
     # a one-minute iPhone capture (60 fps, random weights on 10 shapes at a time, head moving): ARKit -> FAP
     from mpeg4fa.rigs import Curves
 
@@ -119,6 +124,8 @@ def main() -> int:
     dt = time.perf_counter() - t0
     print(f"ARKit capture -> FAP: {t_n} frames (1 min at 60 fps) in {dt:.2f} s ({1000 * dt / t_n:.2f} ms/frame, "
           f"{t_n / 60 / dt:.0f}x real time)")
+    record("rigs", f"ARKit capture -> FAP, {t_n} frames (1 min at 60 fps, 10 shapes active, head moving)", t_n / 60 / dt,
+           "× real time", detail=f"{dt:.2f} s, {1000 * dt / t_n:.2f} ms/frame", group="import")
     return 0
 
 
