@@ -36,6 +36,7 @@ from batch_corpus import checksums, make_stream  # noqa: E402
 from mpeg4fa.batch import DaskEngine, LocalEngine, SerialEngine, run_batch  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
 from _machine import cpu_model as cpu  # noqa: E402
+from _record import record  # noqa: E402
 
 REAL = ROOT.parent / "shared" / "realdata"
 
@@ -102,15 +103,25 @@ def main() -> int:
                 == checksums(tmp / "o3" / "batch-decode.jsonl"))
         compute = sum(r["seconds"] for r in r_serial.records)
         print(f"one process:        {t_serial:7.2f} s  ({r_serial.done} done; Σ item time {compute:.2f} s)")
+        record("batch", f"one process (serial engine), {len(files)} streams", t_serial, "s",
+               detail=f"Σ item time {compute:.2f} s")
         for name, t, r in ((f"local ×{w} processes", t_local, r_local), (f"Dask LocalCluster ×{w}", t_dask, r_dask)):
             start = t - r.engine_seconds
             fn = sum(x["seconds"] for x in r.records)
             print(f"{name:20s}{t:7.2f} s  speed-up {t_serial / t:4.2f}×  (goal ≥ 1.7× on 2 cores); without the "
                   f"engine start-up ({start:.2f} s): {t_serial / r.engine_seconds:4.2f}×; Σ item time {fn:.2f} s")
+            record("batch", f"{name}: speed-up over one process", t_serial / t, "×", goal=">= 1.7",
+                   detail=f"{t:.2f} s; {t_serial / r.engine_seconds:.2f}× without the engine start-up of "
+                   f"{start:.2f} s", summary=name.startswith("local"), fmt=".2f")
         print(f"same bytes on the three engines: {'yes' if same else 'NO'}")
+        record("batch", "engines whose output bytes differ from the serial engine's", 0 if same else 1, "",
+               goal="== 0", fmt=".0f")
         for name, r in (("local", r_local), ("dask", r_dask)):
             rss = per_worker_rss(r)
             print(f"peak memory per worker ({name}): " + ", ".join(f"{v:.0f} MiB" for v in sorted(rss.values())))
+            if rss:
+                record("batch", f"peak memory per worker ({name}), largest", max(rss.values()), "MiB",
+                       detail=", ".join(f"{v:.0f}" for v in sorted(rss.values())) + " MiB")
         # per-item overhead: many tiny items on one worker (convert: ~ms of work each)
         for name, eng in (("local", LocalEngine(1)), ("Dask", DaskEngine(None, 1))):
             t_conv, r_conv = run(eng, "convert", inputs, tmp / "o4", {})
@@ -118,6 +129,8 @@ def main() -> int:
             over = (r_conv.engine_seconds - fn) / max(1, len(r_conv.records))
             print(f"per-item overhead ({name}): {1000 * over:.1f} ms  (goal < 50 ms; convert on 1 {name} worker: "
                   f"{r_conv.engine_seconds:.2f} s for {len(r_conv.records)} items, Σ item time {fn:.2f} s)")
+            record("batch", f"per-item overhead ({name}, convert on 1 worker)", 1000 * over, "ms", goal="< 50",
+                   detail=f"{r_conv.engine_seconds:.2f} s for {len(r_conv.records)} items")
         print(f"load average after: {load()}  (a load above the core count means other work shared the CPUs)")
         return 0 if same else 1
     finally:
