@@ -30,6 +30,7 @@ from mpeg4fa.quality import lipsync_quality  # noqa: E402
 from mpeg4fa.speech.say import say  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
 from _machine import cpu_model as cpu  # noqa: E402
+from _record import record  # noqa: E402
 
 AU_PER_DEG = math.pi / 180 * 1e5
 _ADJ = ["big", "purple", "open", "bright", "small", "happy", "quiet", "modern", "famous", "simple"]
@@ -189,30 +190,48 @@ def main() -> None:
         got = s["shares"][k]
         print(f"  P({k:9s} | accent) {100 * got:5.1f} %   goal {100 * goal:.0f} ± 5   "
               f"{'ok' if abs(got - goal) <= 0.05 else 'MISS'}")
+        record("prosody", f"share of the accents with the primitive {k}", 100 * abs(got - goal), "points from the goal", goal="<= 5",
+               detail=f"{100 * got:.1f} % vs the personality's {100 * goal:.0f} %", fmt=".1f")
     print(f"  no movement        {100 * s['shares']['none']:5.1f} %")
     iid = sum(pers["accent"][k] ** 2 for k in ("nod", "overshoot", "swing")) + (
         1 - pers["accent"]["nod"] - pers["accent"]["overshoot"] - pers["accent"]["swing"]) ** 2
     print(f"  repetition         {100 * s['repeat']:.1f} % of consecutive accents share the primitive "
           f"(independent draws: {100 * iid:.1f} %)")
+    record("prosody", "repetition of the primitive, over independent draws", s["repeat"] / iid, "×", goal="> 1",
+           detail=f"{100 * s['repeat']:.1f} % of consecutive accents vs {100 * iid:.1f} %", fmt=".2f")
+    record("prosody", "brow raises on the accents", 100 * s["brow_accent"], "%",
+           goal=f"brows.accent {100 * pers['brows']['accent']:.0f} %", detail="and every question end", fmt=".0f")
     print(f"  brow raises        on {100 * s['brow_accent']:.0f} % of the accents (configured "
           f"{100 * pers['brows']['accent']:.0f} %) and at every question end")
     sp = np.array(s["spans"])
     print(f"  nod span           {sp.min()}–{sp.max()} phones (mean {sp.mean():.2f}) over {sp.size} nods   goal 2–4 "
           f"{'ok' if sp.min() >= 2 and sp.max() <= 4 else 'MISS'}")
+    record("prosody", "longest nod span", float(sp.max()), "phones", goal="<= 4",
+           detail=f"shortest {sp.min()}, mean {sp.mean():.2f}, over {sp.size} nods (goal 2–4)", fmt=".0f")
     print(f"  initial movement   {100 * s['initial']:.1f} % of {s['onsets']} onsets after a pause   goal ≥ 70 "
           f"{'ok' if s['initial'] >= 0.7 else 'MISS'}")
+    record("prosody", "initial movement after a pause", 100 * s["initial"], "%", goal=">= 70",
+           detail=f"of {s['onsets']} onsets", fmt=".0f")
     lo, hi = pers["blink"]["range_per_min"]
     print(f"  blink rate         {s['blink_rate']:.1f}/min seen in the 25 fps streams   goal {lo:g}–{hi:g} (configured 26 in speech) "
           f"{'ok' if lo <= s['blink_rate'] <= hi else 'MISS'}")
+    record("prosody", "blink rate seen in the 25 fps streams", s["blink_rate"], "/min", goal=f"{lo:g}–{hi:g}",
+           detail=f"{s['speech_rate']:.1f}/min in speech ({100 * s['speech_share']:.0f} % of the time), "
+           f"{s['rest_rate']:.1f}/min in the pauses", summary=False, fmt=".1f")
     print(f"    planned {s['planned_rate']:.1f}/min: {s['speech_rate']:.1f}/min in speech "
           f"({100 * s['speech_share']:.0f} % of the time), {s['rest_rate']:.1f}/min in the pauses")
     print("  axes               " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in s["axes"].items()))
     print(f"  largest head FAP   {s['head_max_au']:.0f} AU = {s['head_max_au'] / AU_PER_DEG:.2f}°   goal ≤ 316200 AU, "
           f"≤ {pers['limits']['head']:g}°")
+    record("prosody", "largest head rotation", s["head_max_au"], "AU", goal="<= 316200",
+           detail=f"{s['head_max_au'] / AU_PER_DEG:.2f}° (limit {pers['limits']['head']:g}°)")
     c = s["closures"]
     print(f"  bilabial closures  {c[0]}/{c[1]} with prosody on   goal 100 % {'ok' if c[0] == c[1] else 'MISS'}")
+    record("prosody", "bilabial closures kept with prosody on", 100 * c[0] / max(c[1], 1), "%", goal=">= 100",
+           detail=f"{c[0]}/{c[1]}", fmt=".0f")
     secs, ratio = speed()
     print(f"speed: 600 s of events -> 25 fps layer in {1000 * secs:.0f} ms = {ratio:,.0f} × real time")
+    record("prosody", "speed: 600 s of events -> 25 fps layer", ratio, "× real time", detail=f"{1000 * secs:.0f} ms")
     if a.figure:
         try:
             import matplotlib  # noqa: F401
