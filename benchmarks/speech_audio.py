@@ -34,6 +34,7 @@ from mpeg4fa.speech.audio import Audio, resample  # noqa: E402
 from mpeg4fa.speech.recognize import audio_timings, pocketsphinx_phones  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # benchmarks/_machine.py
 from _machine import cpu_model  # noqa: E402
+from _record import record  # noqa: E402
 
 ENGLISH = [
     "Bob bought a big map of Memphis before the baby woke up.",
@@ -89,6 +90,9 @@ def run(quick: bool) -> None:
         print(f"  with transcript, {label:30s}: median boundary error {med:5.1f} ms (p90 {np.percentile(e, 90):5.1f} ms, "
               f"{e.size} boundaries, {len(rows[key])}/{n} aligned), goal ≤ 30 ms: {'met' if med <= 30 else 'NOT met'}; "
               f"RTF {np.mean(rtf[key]):.3f}")
+        record("speech_audio", f"English, with transcript, {label}: median boundary error", med, "ms", goal="<= 30",
+               detail=f"p90 {np.percentile(e, 90):.1f} ms; {e.size} boundaries, {len(rows[key])}/{n} utterances "
+               f"aligned; RTF {np.mean(rtf[key]):.3f}", group="english", summary=key == "dtw_align")
     for key, label in (("ps_rec", "pocketsphinx phone recognition"), ("recognise", "recognition + acoustic closures"),
                        ("fallback", "acoustic fallback")):
         ok = sum(r["ok"] for r in rows[key])
@@ -97,6 +101,9 @@ def run(quick: bool) -> None:
         goal = f", goal ≥ 90 %: {'met' if ok / cnt >= 0.9 else 'NOT met'}" if key != "ps_rec" else ""
         print(f"  no transcript, {label:32s}: bilabial closure recall {ok}/{cnt} = {100 * ok / cnt:5.1f} %{goal} "
               f"(lips closed {100 * closed:.0f} % of frames, pauses included); RTF {np.mean(rtf[key]):.3f}")
+        record("speech_audio", f"English, no transcript, {label}: bilabial closure recall", 100 * ok / cnt, "%",
+               goal=">= 90" if key != "ps_rec" else None, detail=f"{ok}/{cnt}; lips closed {100 * closed:.0f} % of "
+               f"frames, pauses included; RTF {np.mean(rtf[key]):.3f}", group="english", fmt=".1f")
     print("Other languages (voice variant +f2 at rate 150 as the audio; alignment renders the default voice at a matched rate):")
     langs = list(OTHER)[:3] if quick else list(OTHER)
     for lang in langs:
@@ -113,6 +120,9 @@ def run(quick: bool) -> None:
         print(f"  {lang}: DTW alignment median boundary error {be['median_ms']:5.1f} ms ({be['matched']} boundaries, "
               f"confidence {r.confidence:.2f}, RTF {r.seconds / a.duration:.3f}); fallback closure recall "
               f"{cr['ok']}/{cr['count']} (RTF {rf.seconds / a.duration:.3f})")
+        record("speech_audio", f"{lang}: DTW alignment, median boundary error", be["median_ms"], "ms",
+               detail=f"{be['matched']} boundaries, confidence {r.confidence:.2f}, RTF {r.seconds / a.duration:.3f}; "
+               f"fallback closure recall {cr['ok']}/{cr['count']}", group="languages")
 
 
 def matrix() -> None:
