@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -18,6 +19,13 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# the 10k-frame decode of the default model (~2.6 GB of points) is this benchmark's workload: above the default
+# memory budget of a decode (2 GiB, Limits.memory_budget), so it is raised here unless set
+os.environ.setdefault("MPEG4FA_MEMORY_BUDGET", "6G")
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _machine import describe  # noqa: E402
+from _record import record  # noqa: E402
 
 from mpeg4fa.export import write  # noqa: E402
 
@@ -78,6 +86,7 @@ def main() -> None:
     import pygltflib  # noqa: F401  (warm the one-time imports: not export time)
     from pxr import Usd, UsdGeom, UsdMedia, UsdSkel  # noqa: F401
 
+    print(describe())
     t0 = time.perf_counter()
     anim, what = make_animation(args.frames)
     n_vert = sum(m.points.shape[1] for m in anim.meshes)
@@ -108,6 +117,9 @@ def main() -> None:
         ratio = t / t_np
         print(f"{name:34s} {size / 1e6:9.2f} {t:7.2f} {size / 1e6 / t:8.1f} {t_np:10.3f} {ratio:7.1f} "
               f"≤{goals[name]:.0f}× {'ok' if ratio <= goals[name] else 'MISSED'}")
+        record("export", f"{name}, {anim.n_frames:,} frames, {n_vert:,} vertices", ratio, "× numpy.save",
+               goal=f"<= {goals[name]:.0f}", detail=f"{size / 1e6:.1f} MB in {t:.2f} s, {size / 1e6 / t:.0f} MB/s; "
+               f"numpy.save {t_np:.3f} s", summary=True, fmt=".1f")
 
 
 if __name__ == "__main__":

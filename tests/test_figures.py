@@ -104,3 +104,38 @@ def test_regions_are_rendered_and_checked(rec, tmp_path, monkeypatch):
     page.write_text("<!-- figures: nosuch -->\n<!-- /figures -->\n")
     with pytest.raises(ValueError, match="nosuch"):
         rec.update(check=True, results=tmp_path, files=[page])
+
+
+#: chapters whose benchmark section is made from records: (page, the section's heading, the regions it must hold)
+CONVERTED = [
+    ("decoder.md", "## Speed", ["decode speed", "decode deform", "decode memory", "decode reference"]),
+    ("pfap.md", "## 9. Measured", ["pfap rate", "pfap latency", "pfap loss"]),
+    ("live.md", "## Measured", ["live speed", "live face"]),
+    ("export.md", "## Speed", ["export"]),
+    ("render.md", "## Measured", ["render"]),
+    ("web.md", "## Web profile", ["web demo", "web stress"]),
+    ("batch.md", "## Measured", ["batch"]),
+    ("rigs.md", "## Measured", ["rigs roundtrip", "rigs import"]),
+    ("prosody.md", "## Measured", ["prosody"]),
+    ("languages.md", "### Measured (`benchmarks/speech_audio.py`)", ["speech_audio english", "speech_audio languages"]),
+]
+
+
+def _section(text: str, heading: str) -> str:
+    """The text from the line starting with ``heading`` to the next heading of the same or a higher level."""
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(heading))
+    level = len(heading) - len(heading.lstrip("#"))
+    end = next((j for j in range(start + 1, len(lines)) if re.match(rf"#{{1,{level}}} ", lines[j])), len(lines))
+    return "\n".join(lines[start:end])
+
+
+@pytest.mark.parametrize("page,heading,regions", CONVERTED, ids=[c[0] for c in CONVERTED])
+def test_converted_chapters_take_their_figures_from_records(rec, page, heading, regions):
+    text = (ROOT / "docs" / page).read_text(encoding="utf-8")
+    section = _section(text, heading)
+    specs = [m.group("spec") for m in rec.REGION.finditer(section)]
+    assert specs == regions, (page, specs)
+    outside = rec.REGION.sub("", section)
+    for line in outside.splitlines():            # a table row with a digit outside a region: typed by hand
+        assert not (line.startswith("|") and re.search(r"\d", line)), f"{page}: hand-typed figure: {line}"
