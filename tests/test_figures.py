@@ -118,6 +118,8 @@ CONVERTED = [
     ("rigs.md", "## Measured", ["rigs roundtrip", "rigs import"]),
     ("prosody.md", "## Measured", ["prosody"]),
     ("languages.md", "### Measured (`benchmarks/speech_audio.py`)", ["speech_audio english", "speech_audio languages"]),
+    ("fap.md", "## Measured", ["read_fap", "fuzz_fap"]),
+    ("scene.md", "## Fuzzing", ["fuzz_scene"]),
 ]
 
 
