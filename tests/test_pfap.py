@@ -434,9 +434,9 @@ def test_cli_errors_are_one_line_exit_2(tmp_path):
     bad.write_text("not a fap file\n")
     r = subprocess.run([CLI, "pfap", "send", str(bad), "--to", "127.0.0.1:9"], capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.startswith(f"{bad}:1:") and ": error: " in r.stderr.splitlines()[0]
-    r = subprocess.run([CLI, "pfap", "recv", "--port", "9", "--serve", "127.0.0.1:8000", "--duration", "1"],
+    r = subprocess.run([CLI, "pfap", "recv", "--port", "0", "--serve", "nowhere", "--duration", "1"],
                        capture_output=True, text=True)
-    assert r.returncode == 2 and "serve" in r.stderr
+    assert r.returncode == 2 and "serve" in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
 
 
 @settings(max_examples=40, deadline=None)

@@ -100,6 +100,8 @@ def test_rig_page_in_the_browser(driver, sites, site):  # noqa: F811
     drawn = np.array(d.execute_script("return mpeg4faPlayer.weights()"))
     np.testing.assert_allclose(drawn, w[k], atol=1e-5)        # the rig's weights of frame k, as drawn
     mouth = (np.abs(open_ - rest).max(axis=2)[int(0.62 * 256):int(0.9 * 256), int(0.3 * 256):int(0.7 * 256)] > 24)
-    assert mouth.mean() > 0.02, mouth.mean()
+    # the given GLB is framed by the player's default camera (the whole head): its mouth is a smaller part of
+    # the crop than in the rig page's close framing; at least 1 % of the crop's pixels change visibly
+    assert mouth.mean() > 0.01, mouth.mean()
     logs = [e for e in d.get_log("browser") if e.get("level") == "SEVERE"]
     assert not logs and not d.execute_script("return mpeg4faPlayer.errors")

@@ -148,7 +148,7 @@ def author_file(path: Any, points_file: Any, **kw: Any) -> Scene:
         import trimesh
 
         try:
-            mesh = trimesh.load(str(p), process=False, maintain_order=True, force="mesh")
+            mesh: Any = trimesh.load(str(p), process=False, maintain_order=True, force="mesh")
         except Exception as exc:  # trimesh raises many kinds
             raise ValidationError(f"cannot read mesh: {exc}", source=str(p)) from None
         V = np.asarray(mesh.vertices, np.float64)

@@ -151,7 +151,7 @@ class EffectBuilder:
                     eye = r["kind"] == "eyelid"
                     rnd = float(r.get("rounding", 1.0))
                     mg = float(r.get("margin", 0.0))
-                    if group is not None:
+                    if group is not None and share is not None:      # a lip group's share (lipshare)
                         key = (group, ae, tuple(np.round(path(ae), 9)))
                         if key not in self._group_env:
                             self._group_env[key] = self._unfold(w_pre, path, [ae], allow_eye=eye, rounding=rnd)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -167,7 +168,8 @@ def build_rig() -> Rig:
     normals = W.vertex_normals(Vs, Fs)
     colours = skin_colours(Vs)
     # eyelid shells go into the skin part after the contoured surface
-    skinV, skinF, skinC = [Vs], [Fs], [colours]
+    skinV, skinF = [Vs], [Fs]
+    skinC: list[Any] = [colours]          # per part (n, 3) colours (every lid mesh has them)
     lids: list[LidInfo] = []
     lid_fp: dict[str, int] = {}
     off = n_main
@@ -278,14 +280,14 @@ def build_rig() -> Rig:
     for s, a, b, c, d_, e, f_ in ((1, "10.1", "10.3", "10.5", "10.7", "10.9", None),
                                   (-1, "10.2", "10.4", "10.6", "10.8", "10.10", None)):
         ear = main & (V[:, 0] * s > 68)
-        i = np.nonzero(ear)[0]
-        pts[a] = (skin, int(i[np.argmax(V[i, 1])]))
+        sel = np.nonzero(ear)[0]
+        pts[a] = (skin, int(sel[np.argmax(V[sel, 1])]))
         band = ear & (np.abs(V[:, 1] + 6) < 8)
-        i = np.nonzero(band)[0]
-        pts[b] = (skin, int(i[np.argmin(V[i, 2])]))
+        sel = np.nonzero(band)[0]
+        pts[b] = (skin, int(sel[np.argmin(V[sel, 2])]))
         # the lobe's lowest point: on the pinna itself (x beyond 72 mm), not where the jaw's ramus passes x = 68
-        i = np.nonzero(ear & (V[:, 0] * s > 72) & (V[:, 2] > -22) & (V[:, 2] < 2))[0]
-        pts[c] = (skin, int(i[np.argmin(V[i, 1])]))
+        sel = np.nonzero(ear & (V[:, 0] * s > 72) & (V[:, 2] > -22) & (V[:, 2] < 2))[0]
+        pts[c] = (skin, int(sel[np.argmin(V[sel, 1])]))
         nr(d_, (s * 70, -31, -3), main)
         nr(e, (s * 70, 19, -5), main)
     # skull
@@ -305,8 +307,8 @@ def build_rig() -> Rig:
     pts["6.1"] = ("Tongue", int(np.argmax(gv[:, 2])))
     top = gv[:, 1] + 0.0
     mid = np.abs(gv[:, 2] - 69.0) < 3
-    i = np.nonzero(mid)[0]
-    pts["6.2"] = ("Tongue", int(i[np.argmax(top[i])]))
+    sel = np.nonzero(mid)[0]
+    pts["6.2"] = ("Tongue", int(sel[np.argmax(top[sel])]))
     pts["6.3"] = ("Tongue", int(np.argmax(gv[:, 0])))
     pts["6.4"] = ("Tongue", int(np.argmin(gv[:, 0])))
     pts["7.1"] = np.array([0.0, -62.0, -14.0])

@@ -12,6 +12,7 @@ the eyeball and the socket wall, so that they slide over the eyeball and meet al
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -215,14 +216,15 @@ def make_lid(side: int, upper: bool, n_phi: int = 41) -> Lid:
     for off in LID_ROWS:
         rows.append((r_in, off + np.radians(0.9)))
     nv = len(rows)
-    TH, R, PH = [], [], []
+    th_l: list[float] = []
+    r_l: list[float] = []
+    ph_l: list[float] = []
     for j in range(n_phi):
         for r, off in rows:
-            th = m0[j] + sgn * off
-            PH.append(phi[j])
-            TH.append(th)
-            R.append(r)
-    PH, TH, R = np.array(PH), np.array(TH), np.array(R)
+            th_l.append(m0[j] + sgn * off)
+            ph_l.append(phi[j])
+            r_l.append(r)
+    PH, TH, R = np.array(ph_l), np.array(th_l), np.array(r_l)
     c = eye_centre(side)
     dirs = _sphere_dir(PH * side, TH)
     V = c + dirs * R[:, None]
@@ -325,16 +327,17 @@ def make_teeth(upper: bool, n_u: int = 121) -> Mesh:
     # cross-section (outer face from root to edge, edge, inner face back to root): parameters (t, h)
     sec = [(0.0, 1.0), (0.0, 0.62), (0.0, 0.3), (0.05, 0.06), (0.3, 0.0), (0.7, 0.0), (0.95, 0.06),
            (1.0, 0.3), (1.0, 0.62), (1.0, 1.0)]
-    V, C = [], []
+    v_l: list[tuple[float, float, float]] = []
+    c_l: list[Any] = []
     for i in range(n_u):
         for t, hh in sec:
             out = (0.25 * notch[i] if t < 0.5 else 0.0)
             off = -(t * thick[i]) - out
             y = y_edge[i] + (y_root[i] - y_edge[i]) * hh
-            V.append((x[i] + nrm[i, 0] * off, y, z[i] + nrm[i, 1] * off))
+            v_l.append((x[i] + nrm[i, 0] * off, y, z[i] + nrm[i, 1] * off))
             in_gum = abs(y - TEETH_LINE_Y) > height
-            C.append(GUM if in_gum else TEETH * (1 - 0.25 * notch[i]))
-    V = np.array(V)
+            c_l.append(GUM if in_gum else TEETH * (1 - 0.25 * notch[i]))
+    V = np.array(v_l)
     F = _grid_faces(n_u, len(sec), flip=not upper)
     # end caps
     ns = len(sec)
@@ -344,7 +347,7 @@ def make_teeth(upper: bool, n_u: int = 121) -> Mesh:
             tri = (base, base + k, base + k + 1)
             caps.append(tri if fl != (not upper) else tri[::-1])
     F = np.concatenate([F, np.asarray(caps, dtype=np.int64)])
-    C = np.array(C)
+    C = np.array(c_l)
     a_ = V[F[:, 1]] - V[F[:, 0]]
     b_ = V[F[:, 2]] - V[F[:, 0]]
     F = F[np.linalg.norm(np.cross(a_, b_), axis=1) > 1e-9]      # drop zero-area cap triangles
@@ -370,13 +373,13 @@ def make_tongue(n_u: int = 24, n_v: int = 20) -> Mesh:
     y = y - 0.9 * np.exp(-(x / 4.0) ** 2) * top
     y = y + 1.5 * np.clip(zl, 0, 1) ** 3
     V = np.stack([x, y, z], -1).reshape(-1, 3) + np.array([0.0, -88.5, 69.0])
-    F = []
+    tris: list[tuple[int, int, int]] = []
     for i in range(n_v - 1):
         for k in range(n_u):
             a, b = i * n_u + k, i * n_u + (k + 1) % n_u
             c_, d = (i + 1) * n_u + (k + 1) % n_u, (i + 1) * n_u + k
-            F += [(a, d, c_), (a, c_, b)]
-    V, F = _weld(V, np.asarray(F, dtype=np.int64))
+            tris += [(a, d, c_), (a, c_, b)]
+    V, F = _weld(V, np.asarray(tris, dtype=np.int64))
     return Mesh(V, F, np.tile(TONGUE, (len(V), 1)))
 
 

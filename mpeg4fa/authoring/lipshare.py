@@ -165,13 +165,13 @@ def _press(eb: EffectBuilder, r: dict[str, Any], e: Effect, other: str, w_other:
     idx = np.union1d(m0.index, sel)
     pos_own = np.searchsorted(idx, m0.index)
     pos_push = np.searchsorted(idx, sel)
-    own = m0.traj
+    own_traj = m0.traj
 
     def traj(a: float) -> np.ndarray:
         k = int(np.clip(np.searchsorted(bx, a) - 1, 0, len(bx) - 2))
         tt = (a - bx[k]) / (bx[k + 1] - bx[k])
         out = np.zeros((len(idx), 3))
-        out[pos_own] = own(a)
+        out[pos_own] = own_traj(a)
         out[pos_push] += (Sp[k] + tt * (Sp[k + 1] - Sp[k]))[:, None] * vdir[None, :]
         return out
 

@@ -6,6 +6,7 @@ Coordinates: model units, +x = the face's left, +y up, +z forward (MPEG4-FBA.md 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -140,10 +141,10 @@ class SkinGeometry:
         # the eye sockets: skin FAPs never move these (they would tear past the eyelids)
         self.eye_zone = np.zeros(self.n, bool)
         irisd0 = self.fapu["IRISD0"]
-        for side, lab in ((1, "3.5"), (-1, "3.6")):
+        for side, label in ((1, "3.5"), (-1, "3.6")):
             c = rig.eye_centres.get(side)
             if c is None:
-                c = p(lab) - np.array([0.0, 0.0, irisd0])
+                c = p(label) - np.array([0.0, 0.0, irisd0])
             self.eye_zone |= np.linalg.norm(self.V - c, axis=1) < 1.45 * irisd0
 
     @property
@@ -211,7 +212,7 @@ class SkinGeometry:
             out[i] = bool(np.any(V[near, 2] > V[i, 2] + 2 * rad))
         return out
 
-    def contour_y(self, labels: list[str]) -> callable:
+    def contour_y(self, labels: list[str]) -> Callable[[np.ndarray], np.ndarray]:
         """y(x) of a lip contour through the listed feature points (linear between them)."""
         pts = np.array([self.rig.fp(lab) for lab in labels])
         order = np.argsort(pts[:, 0])

@@ -44,7 +44,8 @@ def _graph_ifs(fdp: Node) -> list[Node]:
 
 def _triangles(ifs: Node, n_points: int) -> np.ndarray:
     ci = np.asarray(ifs.get("coordIndex"), np.int64)
-    tris, poly = [], []
+    tris: list[tuple[int, int, int]] = []
+    poly: list[int] = []
     for v in ci.tolist() + [-1]:
         if v < 0:
             for k in range(1, len(poly) - 1):

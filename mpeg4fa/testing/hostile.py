@@ -36,7 +36,7 @@ import resource
 import time
 import traceback
 import warnings
-from typing import IO, cast
+from typing import IO, Any, cast
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -259,7 +259,7 @@ def mutations(rng: random.Random, reader: str) -> tuple[str, bytes | str]:
 
 
 _SEEDS: dict[str, list] = {}
-_NP: dict[str, object] = {}
+_NP: dict[str, Any] = {}
 
 
 def _scene_seeds() -> list[str]:
@@ -341,7 +341,7 @@ def _read_fap_pipe(data: bytes | str) -> None:
 
 
 def _read_fba(data: bytes | str) -> None:
-    from .fba import read_fba
+    from ..fba import read_fba
 
     read_fba(data.encode("utf-8", "surrogatepass") if isinstance(data, str) else data, range_check="lenient")
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -32,8 +33,7 @@ def build(eb: EffectBuilder, r: dict[str, Any]) -> Effect:
     moves = []
     for part in parts:
         n = len(part.vertices)
-        moves.append(MeshMotion(part.name, np.arange(n),
-                                lambda a, n=n: np.broadcast_to(path(a), (n, 3)).copy()))
+        moves.append(MeshMotion(part.name, np.arange(n), _rigid(path, n)))
     g = eb.g
     pupil = eb.rig.fp(r["lead"])
     d = np.linalg.norm(g.V - pupil, axis=1)
@@ -53,5 +53,15 @@ def build(eb: EffectBuilder, r: dict[str, Any]) -> Effect:
     idx = np.nonzero(w > 1e-3)[0]
     if len(idx):
         ww = w[idx]
-        moves.append(MeshMotion(eb.rig.skin.name, idx, lambda a, ww=ww: ww[:, None] * path(a)[None, :]))
+        moves.append(MeshMotion(eb.rig.skin.name, idx, _weighted(path, ww)))
     return Effect(fap, moves, borders=eb._borders(r, fap))
+
+
+def _rigid(path: Callable[[float], np.ndarray], n: int) -> Callable[[float], np.ndarray]:
+    """The (n, 3) motion of n points that all follow ``path`` (the eyeball)."""
+    return lambda a: np.broadcast_to(path(a), (n, 3)).copy()
+
+
+def _weighted(path: Callable[[float], np.ndarray], ww: np.ndarray) -> Callable[[float], np.ndarray]:
+    """The (n, 3) motion of skin points following ``path`` by their weights ``ww`` (n,)."""
+    return lambda a: ww[:, None] * path(a)[None, :]

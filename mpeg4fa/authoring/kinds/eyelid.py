@@ -62,7 +62,7 @@ def _fallback(eb: EffectBuilder, r: dict[str, Any], upper: bool, side: int, bord
     P0 = eb.g.V[idx]
     ax = np.array([1.0, 0.0, 0.0])
     # angle per unit a (model units of lid travel) along the arc
-    rate = 1.0 / max(rr, 1e-6) * (1 if upper else -1)
+    rate = 1.0 / max(float(rr), 1e-6) * (1 if upper else -1)
 
     def traj(a: float) -> np.ndarray:
         return _rot_many(P0, centre, ax, ww * rate * a) - P0
