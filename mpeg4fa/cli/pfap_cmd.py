@@ -132,7 +132,10 @@ def recv(port, host, output, serve, fps, lang, duration, count, idle, payload_ty
     hook = None
     if serve is not None:
         hook = _serve_hook()
-        serve = _Address().convert(serve, None, None)
+        try:
+            serve = _Address().convert(serve, None, None)
+        except click.BadParameter as exc:
+            raise click.BadParameter(exc.message, param_hint="'--serve'") from None
     if output is None and serve is None and duration is None and count is None and idle is None:
         raise click.UsageError("give -o/--output, or a stop condition (--duration, --count, --idle)")
     rx = PfapReceiver(host, port, fps=fps, lang=lang, payload_type=payload_type)
