@@ -95,10 +95,10 @@ def gemm_rate() -> float:
     return 2.0 * n ** 3 / best(lambda: a @ b, 3)
 
 
-FRESH = """
-import sys, time, numpy as np
+#: the fresh processes' common start: the synthetic model and the random stream (FAPs 3..68, T frames)
+SETUP = """
+import os, sys, threading, time, numpy as np
 sys.path.insert(0, {root!r})
-from mpeg4fa import decode
 from mpeg4fa.fap.stream import FapStream
 from mpeg4fa.model import FaceModel
 from mpeg4fa.testing.faces import synthetic_face
@@ -107,6 +107,10 @@ rng = np.random.default_rng(7)
 st = FapStream.empty({t}, 25.0)
 for f in range(3, 69):
     st.set_fap(f, rng.uniform(-450, 450, {t}).round())
+"""
+
+FRESH = SETUP + """
+from mpeg4fa import decode
 from mpeg4fa.animate import buffers, decode_iter
 decode(model, FapStream.empty(2), range_check="lenient")
 t0 = time.perf_counter()
@@ -120,19 +124,9 @@ a = decode(model, st, range_check="lenient", exact=False)
 print(t_chunked, time.perf_counter() - t0, backend)
 """
 
-CHUNKED = """
-import os, sys, threading, time, numpy as np
-sys.path.insert(0, {root!r})
+CHUNKED = SETUP + """
 from mpeg4fa.animate import decode_iter
 from mpeg4fa.export import write
-from mpeg4fa.fap.stream import FapStream
-from mpeg4fa.model import FaceModel
-from mpeg4fa.testing.faces import synthetic_face
-model = FaceModel.from_scene(synthetic_face({n}))
-rng = np.random.default_rng(7)
-st = FapStream.empty({t}, 25.0)
-for f in range(3, 69):
-    st.set_fap(f, rng.uniform(-450, 450, {t}).round())
 list(decode_iter(model, FapStream.empty(2), range_check="lenient"))
 page = os.sysconf("SC_PAGE_SIZE")
 rss = lambda: int(open("/proc/self/statm").read().split()[1]) * page

@@ -227,46 +227,46 @@ class PfapReceiver:
         return (idle is not None and last is not None and self.clock() - last >= idle
                 and n / self.fps * 1000 >= self.timeline.end_ms())
 
+    def _steps(self, duration: float | None, count: int | None, idle: float | None,
+               stop: Callable[[], bool] | None, cap: float, drain: bool) -> Iterator[tuple[float, FapFrame] | float]:
+        """The schedule :meth:`frames` and :meth:`aframes` follow: (t s, FapFrame) items when they are due, or
+        a float, the seconds to wait (at most ``cap``) before the next look; ``drain``: read the socket first
+        on each look (the async loop cannot block in :meth:`poll`)."""
+        start = self.clock()
+        n = 0
+        while True:
+            if drain:
+                self.drain()
+            due = self._due()
+            if due is not None:
+                while n <= due:
+                    if n >= 0:
+                        self.frames_out += 1
+                        yield n / self.fps, self.frame(n)
+                    n += 1
+                if self._finished(n, idle):
+                    return
+            if self._done(start, duration, count, None, stop):
+                return
+            wait = cap if due is None or self.first_arrival is None else max(
+                0.0, self.first_arrival + self.delay + n / self.fps - self.clock())
+            yield min(wait, cap)
+
     def frames(self, duration: float | None = None, count: int | None = None, idle: float | None = None,
                stop: Callable[[], bool] | None = None) -> Iterator[tuple[float, FapFrame]]:
         """Live frames (t s, FapFrame) in real time until a stop condition (see :meth:`collect`; ``count``
         counts packets, ``idle`` also waits for the content's end)."""
-        start = self.clock()
-        n = 0
-        while True:
-            due = self._due()
-            if due is not None:
-                while n <= due:
-                    if n >= 0:
-                        self.frames_out += 1
-                        yield n / self.fps, self.frame(n)
-                    n += 1
-                if self._finished(n, idle):
-                    return
-            if self._done(start, duration, count, None, stop):
-                return
-            wait = 0.05 if due is None or self.first_arrival is None else max(
-                0.0, self.first_arrival + self.delay + n / self.fps - self.clock())
-            self.poll(min(wait, 0.05))
+        for step in self._steps(duration, count, idle, stop, 0.05, drain=False):
+            if isinstance(step, tuple):
+                yield step
+            else:
+                self.poll(step)
 
     async def aframes(self, duration: float | None = None, count: int | None = None, idle: float | None = None,
                       stop: Callable[[], bool] | None = None) -> AsyncIterator[tuple[float, FapFrame]]:
         """:meth:`frames` for an asyncio loop (the socket is read between frames, never blocking the loop)."""
-        start = self.clock()
-        n = 0
-        while True:
-            self.drain()
-            due = self._due()
-            if due is not None:
-                while n <= due:
-                    if n >= 0:
-                        self.frames_out += 1
-                        yield n / self.fps, self.frame(n)
-                    n += 1
-                if self._finished(n, idle):
-                    return
-            if self._done(start, duration, count, None, stop):
-                return
-            wait = 0.02 if due is None or self.first_arrival is None else max(
-                0.0, self.first_arrival + self.delay + n / self.fps - self.clock())
-            await asyncio.sleep(min(wait, 0.02))
+        for step in self._steps(duration, count, idle, stop, 0.02, drain=True):
+            if isinstance(step, tuple):
+                yield step
+            else:
+                await asyncio.sleep(step)
