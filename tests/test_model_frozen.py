@@ -65,7 +65,7 @@ def test_plans_live_in_animate_keyed_weakly_by_the_model():
     n = len(_plan._PLANS)
     del model, plan
     gc.collect()
-    assert ref() is None and len(_plan._PLANS) == n - 1              # the plans went with their model
+    assert ref() is None and len(_plan._PLANS) <= n - 1              # the plans went with their model (others may too)
 
 
 def test_deform_is_the_animate_function_and_the_model_method_agrees():
