@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 import _fidelity as F
+from _support import optional
 
 REALDATA = Path(__file__).resolve().parents[2] / "shared" / "realdata"
 LO, HI = F.STRETCH_BOUNDS
@@ -74,8 +75,10 @@ def _frames(real):
 def results():
     import mpeg4fa
 
+    if not REALDATA.is_dir():       # the grid reaches the largest value a real stream sends: it needs them
+        optional("realdata", f"{REALDATA} is not there")
     model = mpeg4fa.load_model(None)
-    real = F.real_maxima(REALDATA) if REALDATA.is_dir() else {}
+    real = F.real_maxima(REALDATA)
     q = F.Quality(model)
     return {name: q.measure(faps) for name, faps in _frames(real)}
 
