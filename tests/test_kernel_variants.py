@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _support import optional
 
 from mpeg4fa import decode
 from mpeg4fa.animate import calibrate, kernel
@@ -22,7 +23,16 @@ from mpeg4fa.model import FaceModel, load_model
 from mpeg4fa.testing.faces import synthetic_face
 
 CLI = Path(sys.executable).with_name("mpeg4fa")
-needs_kernel = pytest.mark.skipif(not kernel.available(), reason="compiled kernel not built")
+
+
+@pytest.fixture
+def needs_kernel_built():
+    """The compiled kernel: a skip without it, a failure under MPEG4FA_REQUIRE=kernel (or all)."""
+    if not kernel.available():
+        optional("kernel", f"compiled kernel not built: {kernel.unavailable_reason()}")
+
+
+needs_kernel = pytest.mark.usefixtures("needs_kernel_built")
 
 
 def _stream(seed: int, t: int, faps=range(3, 69), lo=-600, hi=600) -> FapStream:
