@@ -153,6 +153,12 @@ def matrix() -> None:
         print(f"| {lang} | {u.phoneme_set.espeak_voice} | {len(u.speech.timings)} | {f(s['bilabial'])} | "
               f"{f(s['rounded'])} | {f(s['labiodental'])} | {s['jaw_open']:.0f} / {s['jaw_close']:.0f} | "
               f"{dt / u.speech.duration:.3f} |")
+        shares = [s[k]["ok"] / s[k]["count"] for k in ("bilabial", "rounded", "labiodental") if s[k]["count"]]
+        record("speech_audio", f"{lang} ({u.phoneme_set.espeak_voice}): bilabials closed, rounded vowels "
+               f"protruded, labiodentals tucked", 100 * min(shares), "% (the lowest of the three)", goal="== 100",
+               detail=f"{f(s['bilabial'])}, {f(s['rounded'])}, {f(s['labiodental'])}; chin drop open / close vowels "
+                      f"{s['jaw_open']:.0f} / {s['jaw_close']:.0f} MNS; {len(u.speech.timings)} phonemes; "
+                      f"say {dt / u.speech.duration:.3f} s per s of speech", group="matrix", fmt=".0f")
 
 
 if __name__ == "__main__":
